@@ -1,0 +1,23 @@
+"""rotorjax: differentiable nonlinear rotordynamics of turbochargers on JAX.
+
+Importing the package enables float64 in JAX (the dynamics need it, see
+docs/numerics) and prints nothing. The public API is re-exported flat here;
+each name lives in one small module of its own.
+"""
+
+import jax as _jax
+
+_jax.config.update("jax_enable_x64", True)
+
+from rotorjax._version import __version__ as __version__  # noqa: E402
+from rotorjax.model.structure import LinearStructure as LinearStructure  # noqa: E402
+
+# --- foundation: rotor FE, modal analysis, Craig-Bampton (issue 2) ---
+
+# --- films and floating ring bearings (issue 3) ---
+
+# --- run-up engine, speed profiles, results (issue 4) ---
+
+# --- analysis of run-ups: waterfall, Sub 1/2/3 (issue 4) ---
+
+# --- housing (issue 5) ---

@@ -1,0 +1,1 @@
+"""Model pytrees: what the machine is. No solver code lives here."""
