@@ -1,0 +1,216 @@
+"""Short-bearing (Ocvirk) oil film with half-Sommerfeld (Guembel) cavitation.
+
+A film lies between an inner member ``a`` and an outer member ``b`` (journal/ring
+or ring/bearing bore, see docs/conventions.md). With e = r_a - r_b the centre
+offset, X = e_x / C, Y = e_y / C, the film thickness is h = C (1 - X cos th - Y sin th).
+The short-bearing Reynolds equation (DuBois & Ocvirk 1953; Childs 1993, ch. 3)
+
+    d/dz (h^3 dp/dz) = 6 mu w dh/dth + 12 mu dh/dt,    w = w_a + w_b,
+
+with p = 0 at z = +-L/2 gives p = (3 mu / h^3)(z^2 - L^2/4)(w dh/dth + 2 dh/dt).
+Guembel's condition keeps p+ = max(p, 0), a positive arc exactly pi wide, and the
+force on ``a`` is F = -R int int p+ (cos th, sin th) dth dz. Its closed form in
+Cartesian variables (Capone; Adiletta et al.), free of any 1/eps, is
+(../shared/design/PHYSICS.md, "Film force")::
+
+    u = w X - 2 Yd,  v = w Y + 2 Xd,  rho = sqrt(u^2 + v^2)
+    s1 = 2 (X Xd + Y Yd) / rho,  s2 = -(X u + Y v) / rho,  q = 1 - eps^2
+    G = (2 / sqrt q)(pi/2 + atan(s1 / sqrt q)),  V = (2 + s1 G) / q,  S = s2 / (1 - s2^2)
+    F_x = -k (3 X rho V + v G + 2 u S) / q,  F_y = -k (3 Y rho V - u G + 2 v S) / q,
+    k = mu R L^3 / (4 C^2).
+
+The friction torques about each member's own centre are the Couette shear of a
+full film plus the moment of the Poiseuille shear (PHYSICS.md, "Friction torques")::
+
+    T_a = 2 pi mu R^3 L (w_b - w_a) / (C sqrt q) - (C/2)(X F_y - Y F_x)
+    T_b = 2 pi mu R^3 L (w_a - w_b) / (C sqrt q) - (C/2)(X F_y - Y F_x)
+
+so that T_a + T_b = -(e x F)_z (the massless film carries no net moment).
+
+Special points:
+- rho = 0 (pure rotation at eps = 0, standstill, exact half-frequency circular
+  whirl): F = 0 there, continuously. ``1/rho`` is taken through the double-``where``
+  pattern so values and gradients stay finite.
+- eps >= 1 is metal contact. The kernel never returns NaN: above
+  ``SATURATION_ECCENTRICITY`` the offset used in the formula is pulled smoothly
+  (C^1) back inside the clearance, q_used = q_s^2 / (2 q_s - q) with
+  q_s = 1 - SATURATION_ECCENTRICITY^2, so the force keeps growing steeply like a
+  contact penalty (q_used -> 0 as eps -> infinity) and stays finite. Below the
+  saturation eccentricity the formula is exact. Callers detect contact from the true
+  eccentricity (``film_state`` reports it; see ``floating_ring.check_contact``).
+"""
+
+from typing import NamedTuple
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+SATURATION_ECCENTRICITY = 0.995
+"""Above this eccentricity the kernel evaluates a smoothly saturated offset (contact)."""
+
+_Q_SATURATION = 1.0 - SATURATION_ECCENTRICITY**2
+_RHO_SQ_TINY = 1e-200
+"""rho^2 below this counts as the rho = 0 point (where the force vanishes)."""
+
+
+def require_positive(owner: str, name: str, value) -> None:
+    """Raise ``ValueError`` naming ``owner.name`` unless every entry of a concrete value is > 0.
+
+    Tracers (inside jit, vmap, grad) are skipped, so the model pytrees stay transformable.
+    """
+    if isinstance(value, jax.core.Tracer):
+        return
+    array = np.asarray(value, dtype=float)
+    if not np.all(array > 0.0):
+        raise ValueError(f"{owner}.{name} must be > 0, got {value}")
+
+
+def _as_float(value) -> Float[Array, "..."]:
+    return jnp.asarray(value, dtype=float)
+
+
+class Film(eqx.Module):
+    """Geometry and oil of one short-bearing film (SI units).
+
+    ``radius`` R [m], axial ``length`` L [m], radial ``clearance`` C [m], dynamic
+    ``viscosity`` mu [Pa s]. All four are float leaves: vmap over a batch of films
+    or differentiate with respect to any of them.
+    """
+
+    radius: Float[Array, "..."] = eqx.field(converter=_as_float)
+    length: Float[Array, "..."] = eqx.field(converter=_as_float)
+    clearance: Float[Array, "..."] = eqx.field(converter=_as_float)
+    viscosity: Float[Array, "..."] = eqx.field(converter=_as_float)
+
+    def __check_init__(self):
+        for name in ("radius", "length", "clearance", "viscosity"):
+            require_positive("Film", name, getattr(self, name))
+
+    @property
+    def force_coefficient(self) -> Float[Array, "..."]:
+        """k = mu R L^3 / (4 C^2) [N s]: the film force is k times a rate [1/s]."""
+        return self.viscosity * self.radius * self.length**3 / (4.0 * self.clearance**2)
+
+    @property
+    def couette_coefficient(self) -> Float[Array, "..."]:
+        """2 pi mu R^3 L / C [N m s]: the Couette torque of the centred film per rad/s."""
+        return 2.0 * np.pi * self.viscosity * self.radius**3 * self.length / self.clearance
+
+
+class ShortBearingForce(NamedTuple):
+    """Output of :func:`short_bearing_force`."""
+
+    force_x: Array
+    """Force on the inner member along x [units of k times 1/s, N for k in N s]."""
+    force_y: Array
+    """Force on the inner member along y."""
+    sqrt_q: Array
+    """sqrt(1 - eps^2) at the (saturated) offset used; reuse it for the torques."""
+
+
+def short_bearing_force(X, Y, Xd, Yd, w, k, *, xp=jnp) -> ShortBearingForce:
+    """Film force on the inner member in clearance-scaled variables (the run-up hot path).
+
+    Args:
+        X, Y: centre offset e = r_a - r_b divided by the clearance C [-].
+        Xd, Yd: de/dt divided by C [1/s].
+        w: effective speed w_a + w_b [rad/s].
+        k: force coefficient mu R L^3 / (4 C^2) [N s] (``Film.force_coefficient``).
+        xp: array namespace, ``jax.numpy`` (default) or ``numpy``; the same formula
+            then runs in NumPy (used by the benchmark as the NumPy reference).
+
+    All arguments broadcast against each other. No branch depends on values: it is
+    one fused elementwise expression under jit. Formula: module docstring.
+    """
+    eps_sq = X * X + Y * Y
+    # Contact saturation (module docstring): pull the offset back to eps_used < 1.
+    saturated = eps_sq > SATURATION_ECCENTRICITY**2
+    eps_sq_hi = xp.where(saturated, eps_sq, 1.0)
+    q_used = _Q_SATURATION**2 / (2.0 * _Q_SATURATION - 1.0 + eps_sq_hi)
+    shrink = xp.where(saturated, xp.sqrt((1.0 - q_used) / eps_sq_hi), 1.0)
+    X = shrink * X
+    Y = shrink * Y
+    q = xp.where(saturated, q_used, 1.0 - eps_sq)
+
+    u = w * X - 2.0 * Yd
+    v = w * Y + 2.0 * Xd
+    rho_sq = u * u + v * v
+    regular = rho_sq > _RHO_SQ_TINY
+    rho_safe = xp.sqrt(xp.where(regular, rho_sq, 1.0))
+    rho = xp.where(regular, rho_safe, 0.0)
+    inv_rho = 1.0 / rho_safe
+    s1 = 2.0 * (X * Xd + Y * Yd) * inv_rho
+    s2 = -(X * u + Y * v) * inv_rho
+
+    sqrt_q = xp.sqrt(q)
+    inv_q = 1.0 / q
+    G = (2.0 / sqrt_q) * (0.5 * np.pi + xp.arctan(s1 / sqrt_q))
+    V = (2.0 + s1 * G) * inv_q
+    S = s2 / (1.0 - s2 * s2)
+    radial = 3.0 * rho * V
+    scale = -k * inv_q
+    force_x = scale * (X * radial + v * G + 2.0 * u * S)
+    force_y = scale * (Y * radial - u * G + 2.0 * v * S)
+    return ShortBearingForce(force_x, force_y, sqrt_q)
+
+
+def film_torques(X, Y, force_x, force_y, sqrt_q, w_a, w_b, couette_coefficient, clearance):
+    """Friction torques (T_a, T_b) [N m] about each member's own centre (module docstring).
+
+    ``X, Y`` are the true scaled offsets, ``force_*`` and ``sqrt_q`` the output of
+    :func:`short_bearing_force`, ``w_a, w_b`` the members' spins [rad/s]. Pure
+    arithmetic, so it works on NumPy arrays as well.
+    """
+    pressure_moment = -0.5 * clearance * (X * force_y - Y * force_x)
+    couette = couette_coefficient * (w_b - w_a) / sqrt_q
+    return couette + pressure_moment, pressure_moment - couette
+
+
+def safe_norm(x, y):
+    """sqrt(x^2 + y^2) with a finite (zero) gradient at the origin."""
+    r_sq = x * x + y * y
+    nonzero = r_sq > 0.0
+    return jnp.where(nonzero, jnp.sqrt(jnp.where(nonzero, r_sq, 1.0)), 0.0)
+
+
+class FilmResult(eqx.Module):
+    """Forces and torques of one film, dimensional."""
+
+    force: Float[Array, "... 2"]
+    """Force on the inner member a [N]; the outer member b gets -force."""
+    torque_a: Float[Array, "..."]
+    """Friction torque about +z on a, about its own centre [N m]."""
+    torque_b: Float[Array, "..."]
+    """Friction torque about +z on b, about its own centre [N m]."""
+    eccentricity: Float[Array, "..."]
+    """True |r_a - r_b| / C (not saturated): >= 1 means contact."""
+
+
+def film_state(film: Film, r_a, v_a, w_a, r_b, v_b, w_b) -> FilmResult:
+    """Force and torques of ``film`` for members a (inner) and b (outer).
+
+    Args:
+        film: the film.
+        r_a, v_a: position [m] and velocity [m/s] of the centre of a, shape (2,) (x, y).
+        w_a: spin of a about +z [rad/s].
+        r_b, v_b, w_b: the same for b.
+    """
+    r_a, v_a, r_b, v_b = (jnp.asarray(a, dtype=float) for a in (r_a, v_a, r_b, v_b))
+    C = film.clearance
+    X = (r_a[..., 0] - r_b[..., 0]) / C
+    Y = (r_a[..., 1] - r_b[..., 1]) / C
+    Xd = (v_a[..., 0] - v_b[..., 0]) / C
+    Yd = (v_a[..., 1] - v_b[..., 1]) / C
+    out = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, film.force_coefficient)
+    torque_a, torque_b = film_torques(
+        X, Y, out.force_x, out.force_y, out.sqrt_q, w_a, w_b, film.couette_coefficient, C
+    )
+    return FilmResult(
+        force=jnp.stack([out.force_x, out.force_y], axis=-1),
+        torque_a=torque_a,
+        torque_b=torque_b,
+        eccentricity=safe_norm(X, Y),
+    )
