@@ -15,6 +15,10 @@ from rotorjax.model.structure import LinearStructure as LinearStructure  # noqa:
 # --- foundation: rotor FE, modal analysis, Craig-Bampton (issue 2) ---
 
 # --- films and floating ring bearings (issue 3) ---
+from rotorjax.model.films import Film as Film  # noqa: E402
+from rotorjax.model.films import FilmResult as FilmResult  # noqa: E402
+from rotorjax.model.films import film_state as film_state  # noqa: E402
+from rotorjax.model.films import short_bearing_force as short_bearing_force  # noqa: E402
 
 # --- run-up engine, speed profiles, results (issue 4) ---
 
