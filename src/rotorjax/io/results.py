@@ -74,7 +74,17 @@ class ResultWriter:
         return self
 
     def append(self, time, channels, checkpoint):
-        """Append one segment's samples and record the checkpoint after it."""
+        """Append one segment's samples and record the checkpoint after it.
+
+        Every channel is checked before anything is written, so a bad call leaves the
+        file as it was.
+        """
+        missing = [name for name in CHANNEL_DIMS if name not in channels]
+        if missing:
+            raise KeyError(f"segment lacks channels {missing}")
+        lengths = {len(np.asarray(channels[name])) for name in CHANNEL_DIMS}
+        if lengths != {len(time)}:
+            raise ValueError(f"channel lengths {sorted(lengths)} differ from {len(time)} times")
         with h5py.File(self.path, "a") as f:
             samples = f["samples"]
             n_old = samples["time"].shape[0]
@@ -144,26 +154,41 @@ class RunUpResult:
         return f"RunUpResult(status={self.status!r}, samples={n}, variables={list(self.data)})"
 
     @classmethod
+    def from_arrays(cls, time, channels, *, probes, bearings, clearance_inner, clearance_outer,
+                    attrs):
+        """Build from sampled channels (``channels[name]`` with time first, see CHANNEL_DIMS).
+
+        Attributes that are not strings or numbers are stored as JSON strings.
+        """
+        data_vars = {
+            name: (("time", *dims), np.asarray(channels[name]))
+            for name, dims in CHANNEL_DIMS.items()
+        }
+        data_vars["clearance_inner"] = (("bearing",), np.asarray(clearance_inner, dtype=float))
+        data_vars["clearance_outer"] = (("bearing",), np.asarray(clearance_outer, dtype=float))
+        coords = {"time": np.asarray(time), "probe": list(probes), "bearing": list(bearings),
+                  "axis": ["x", "y"]}
+        flat_attrs = {k: v if isinstance(v, (str, int, float)) else json.dumps(v)
+                      for k, v in attrs.items()}
+        return cls(xr.Dataset(data_vars, coords=coords, attrs=flat_attrs))
+
+    def attr(self, name):
+        """An attribute, decoded from JSON where it was stored as JSON."""
+        return _decode_attr(self.data.attrs[name])
+
+    @classmethod
     def load(cls, path):
         attrs = read_attrs(path)
         with h5py.File(path, "r") as f:
             samples = f["samples"]
             time = np.asarray(samples["time"])
-            data_vars = {
-                name: (("time", *dims), np.asarray(samples[name]))
-                for name, dims in CHANNEL_DIMS.items()
-            }
-            data_vars["clearance_inner"] = (("bearing",), np.asarray(f["clearance_inner"]))
-            data_vars["clearance_outer"] = (("bearing",), np.asarray(f["clearance_outer"]))
-        coords = {
-            "time": time,
-            "probe": list(attrs.pop("probes")),
-            "bearing": list(attrs.pop("bearings")),
-            "axis": ["x", "y"],
-        }
-        flat_attrs = {k: v if isinstance(v, (str, int, float)) else json.dumps(v)
-                      for k, v in attrs.items()}
-        return cls(xr.Dataset(data_vars, coords=coords, attrs=flat_attrs))
+            channels = {name: np.asarray(samples[name]) for name in CHANNEL_DIMS}
+            clearance_inner = np.asarray(f["clearance_inner"])
+            clearance_outer = np.asarray(f["clearance_outer"])
+        probes, bearings = attrs.pop("probes"), attrs.pop("bearings")
+        return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
+                               clearance_inner=clearance_inner,
+                               clearance_outer=clearance_outer, attrs=attrs)
 
     def save(self, path):
         """Write a complete result file (same layout as a run-up writes)."""

@@ -1,0 +1,117 @@
+"""One compiled implicit solve of the run-up ODE over a time window.
+
+``solve_window`` is the pure, jit-able kernel that ``run_up`` calls once per
+segment; users call it directly to ``vmap`` over unbalances or design parameters
+or to differentiate a response (forward mode is the cheaper default for a few
+parameters, see ../shared/design/NUMERICS.md, "Transforms").
+"""
+
+import diffrax as dfx
+import equinox as eqx
+import jax.numpy as jnp
+
+from rotorjax.dynamics.root_finder import ConvergingChord
+
+IMPLICIT_SOLVERS = {
+    "Kvaerno3": dfx.Kvaerno3,
+    "Kvaerno4": dfx.Kvaerno4,
+    "Kvaerno5": dfx.Kvaerno5,
+    "ImplicitEuler": dfx.ImplicitEuler,
+}
+EXPLICIT_SOLVERS = {"Tsit5": dfx.Tsit5, "Dopri5": dfx.Dopri5, "Dopri8": dfx.Dopri8}
+
+
+class SolverSettings(eqx.Module):
+    """Integrator settings of a run-up (all static: changing one recompiles).
+
+    ``rtol``/``atol`` act on the scaled state (positions / clearance, see
+    rotorjax.dynamics.state). ``segment_duration`` is the length of one compiled
+    solve [s]; ``samples_per_revolution`` sets the output rate at the profile's top
+    speed (20 per revolution at 3500 Hz = 70 kHz).
+    """
+
+    solver: str = eqx.field(static=True, default="Kvaerno5")
+    rtol: float = eqx.field(static=True, default=1e-6)
+    atol: float = eqx.field(static=True, default=1e-8)
+    dtmin: float = eqx.field(static=True, default=1e-10)
+    max_steps_per_segment: int = eqx.field(static=True, default=400_000)
+    segment_duration: float = eqx.field(static=True, default=0.1)
+    samples_per_revolution: int = eqx.field(static=True, default=20)
+    detect_contact: bool = eqx.field(static=True, default=True)
+
+    def __check_init__(self):
+        if self.solver not in IMPLICIT_SOLVERS | EXPLICIT_SOLVERS:
+            known = sorted(IMPLICIT_SOLVERS | EXPLICIT_SOLVERS)
+            raise ValueError(f"SolverSettings.solver must be one of {known}, got {self.solver!r}")
+        for name in ("rtol", "atol", "segment_duration"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"SolverSettings.{name} must be positive")
+        if self.samples_per_revolution < 2:
+            raise ValueError("SolverSettings.samples_per_revolution must be >= 2")
+
+    def make_solver(self):
+        if self.solver in IMPLICIT_SOLVERS:
+            root_finder = ConvergingChord(rtol=self.rtol, atol=self.atol)
+            return IMPLICIT_SOLVERS[self.solver](root_finder=root_finder)
+        return EXPLICIT_SOLVERS[self.solver]()
+
+    def as_dict(self):
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+
+def _vector_field(t, x, args):
+    system, profile = args
+    return system.vector_field(t, x, profile)
+
+
+def _contact(t, x, args, **kwargs):
+    system, profile = args
+    thresholds = jnp.stack([b.contact_threshold for b in system.bearings])
+    _, forces = system.bearing_forces(t, x, profile)
+    eps = jnp.maximum(forces.eccentricity_inner, forces.eccentricity_outer)
+    return jnp.any(eps > thresholds)
+
+
+class WindowSolution(eqx.Module):
+    """Output of :func:`solve_window`."""
+
+    ts: jnp.ndarray
+    channels: dict
+    """Sampled channels at ``ts`` (docs/results.md); inf after an early stop."""
+    y_end: jnp.ndarray
+    t_end: jnp.ndarray
+    result: dfx.RESULTS
+    num_steps: jnp.ndarray
+    num_accepted_steps: jnp.ndarray
+    num_rejected_steps: jnp.ndarray
+
+
+@eqx.filter_jit
+def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | None = None):
+    """Integrate the run-up ODE of ``system`` from (t0, y0) to t1, sampling at ``ts``.
+
+    Never raises on solver failure: ``result`` says what happened (successful,
+    event = film contact, max steps, dt below dtmin, ...).
+    """
+    settings = SolverSettings() if settings is None else settings
+    controller = dfx.PIDController(
+        rtol=settings.rtol, atol=settings.atol, dtmin=settings.dtmin, pcoeff=0.3, icoeff=0.4
+    )
+    saveat = dfx.SaveAt(
+        subs=[
+            dfx.SubSaveAt(ts=ts, fn=lambda t, y, args: args[0].channels(t, y, args[1])),
+            dfx.SubSaveAt(t1=True),
+        ]
+    )
+    event = dfx.Event(_contact) if settings.detect_contact else None
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(_vector_field), settings.make_solver(), t0, t1, None, y0,
+        args=(system, profile), saveat=saveat, stepsize_controller=controller,
+        max_steps=settings.max_steps_per_segment, event=event, throw=False,
+    )
+    channels, (y_end,) = sol.ys[0], sol.ys[1]
+    return WindowSolution(
+        ts=sol.ts[0], channels=channels, y_end=y_end[0], t_end=sol.ts[1][0], result=sol.result,
+        num_steps=sol.stats["num_steps"], num_accepted_steps=sol.stats["num_accepted_steps"],
+        num_rejected_steps=sol.stats["num_rejected_steps"],
+    )

@@ -1,0 +1,65 @@
+import numpy as np
+import pytest
+
+import rotorjax  # noqa: F401
+from rotorjax.io.results import CHANNEL_DIMS, ResultWriter, RunUpResult, read_checkpoint
+
+
+def _channels(n, n_probe=1, rng=None):
+    rng = np.random.default_rng(0) if rng is None else rng
+    sizes = {"probe": n_probe, "bearing": 2, "axis": 2}
+    return {name: rng.normal(size=(n, *(sizes[d] for d in dims)))
+            for name, dims in CHANNEL_DIMS.items()}
+
+
+def _write(path, segments):
+    writer = ResultWriter(path, probes=["nose"], bearings=["compressor", "turbine"],
+                          clearance_inner=[12e-6, 12e-6], clearance_outer=[30e-6, 30e-6],
+                          attrs={"model": {"a": [1.0, 2.0]}, "coupling": "rigid"})
+    t0 = 0.0
+    for k, ch in enumerate(segments):
+        n = len(ch["speed_hz"])
+        t = t0 + np.arange(1, n + 1) * 1e-3
+        writer.append(t, ch, {"segment": k, "state": np.full(3, k)})
+        t0 = t[-1]
+    writer.finish("ok")
+    return writer
+
+
+def test_segments_append_and_load_as_labelled_dataset(tmp_path):
+    segs = [_channels(5), _channels(7, rng=np.random.default_rng(1))]
+    path = tmp_path / "run.h5"
+    _write(path, segs)
+    res = RunUpResult.load(path)
+    assert res.status == "ok"
+    assert res.data.sizes["time"] == 12
+    assert list(res.data["bearing"].values) == ["compressor", "turbine"]
+    np.testing.assert_array_equal(res["journal_disp"].values[5:], segs[1]["journal_disp"])
+    assert res["probe_disp"].dims == ("time", "probe", "axis")
+    assert res.attr("model") == {"a": [1.0, 2.0]}
+    assert int(read_checkpoint(path)["segment"]) == 1
+
+
+def test_save_load_round_trip_is_exact(tmp_path):
+    path = tmp_path / "a.h5"
+    _write(path, [_channels(4)])
+    first = RunUpResult.load(path)
+    first.save(tmp_path / "b.h5")
+    second = RunUpResult.load(tmp_path / "b.h5")
+    for name in CHANNEL_DIMS:
+        np.testing.assert_array_equal(first[name].values, second[name].values)
+    assert second.status == "ok"
+    assert second.attr("coupling") == "rigid"
+
+
+def test_missing_channel_is_an_error_not_a_half_written_file(tmp_path):
+    path = tmp_path / "run.h5"
+    writer = ResultWriter(path, probes=["nose"], bearings=["compressor", "turbine"],
+                          clearance_inner=[1e-5, 1e-5], clearance_outer=[3e-5, 3e-5], attrs={})
+    bad = _channels(3)
+    del bad["shell_force"]
+    with pytest.raises(KeyError, match="shell_force"):
+        writer.append(np.arange(3.0), bad, {"segment": 0})
+    with pytest.raises(ValueError, match="lengths"):
+        writer.append(np.arange(4.0), _channels(3), {"segment": 0})
+    assert RunUpResult.load(path).data.sizes["time"] == 0
