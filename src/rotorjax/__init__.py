@@ -13,6 +13,13 @@ from rotorjax._version import __version__ as __version__  # noqa: E402
 from rotorjax.model.structure import LinearStructure as LinearStructure  # noqa: E402
 
 # --- foundation: rotor FE, modal analysis, Craig-Bampton (issue 2) ---
+from rotorjax.model.disk import Disk as Disk  # noqa: E402
+from rotorjax.model.disk import PointMass as PointMass  # noqa: E402
+from rotorjax.model.disk import Unbalance as Unbalance  # noqa: E402
+from rotorjax.model.linear_bearing import LinearBearing as LinearBearing  # noqa: E402
+from rotorjax.model.materials import Material as Material  # noqa: E402
+from rotorjax.model.rotor import Rotor as Rotor  # noqa: E402
+from rotorjax.model.shaft import Shaft as Shaft  # noqa: E402
 
 # --- films and floating ring bearings (issue 3) ---
 from rotorjax.model.films import Film as Film  # noqa: E402

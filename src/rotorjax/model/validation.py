@@ -1,0 +1,51 @@
+"""Input checks for model constructors that leave ``jit``/``vmap``/``grad`` untouched.
+
+Each check raises a ``ValueError`` that names the offending field, but only for
+concrete values: inside a transform the leaves are tracers and the check is
+skipped, so a model can still be rebuilt from traced parameters.
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+
+def is_concrete(value) -> bool:
+    """True unless ``value`` is (or holds) a JAX tracer."""
+    leaves = jax.tree_util.tree_leaves(value)
+    return not any(isinstance(leaf, jax.core.Tracer) for leaf in leaves)
+
+
+def require_positive(field: str, value) -> None:
+    """Every entry of ``value`` must be > 0."""
+    if is_concrete(value) and not np.all(np.asarray(value) > 0):
+        raise ValueError(f"{field} must be > 0, got {np.asarray(value)}")
+
+
+def require_nonnegative(field: str, value) -> None:
+    """Every entry of ``value`` must be >= 0."""
+    if is_concrete(value) and not np.all(np.asarray(value) >= 0):
+        raise ValueError(f"{field} must be >= 0, got {np.asarray(value)}")
+
+
+def require_finite(field: str, value) -> None:
+    """Every entry of ``value`` must be finite."""
+    if is_concrete(value) and not np.all(np.isfinite(np.asarray(value))):
+        raise ValueError(f"{field} must be finite, got {np.asarray(value)}")
+
+
+def require_node(field: str, node: int, n_nodes: int) -> None:
+    """``node`` must be an index of an existing node, ``0 <= node < n_nodes``."""
+    if not (isinstance(node, (int, np.integer)) and 0 <= node < n_nodes):
+        raise ValueError(f"{field} = {node!r} is not a node of a shaft with {n_nodes} nodes")
+
+
+def require_node_index(field: str, node) -> None:
+    """``node`` must be a non-negative Python integer (node indices are static)."""
+    if isinstance(node, bool) or not isinstance(node, (int, np.integer)) or node < 0:
+        raise ValueError(f"{field} must be a non-negative node index, got {node!r}")
+
+
+def as_float(value):
+    """Converter for float leaves: a float64 array (tracers pass through)."""
+    return jnp.asarray(value, dtype=float)
