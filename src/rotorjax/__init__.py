@@ -30,5 +30,13 @@ from rotorjax.model.films import short_bearing_force as short_bearing_force  # n
 # --- run-up engine, speed profiles, results (issue 4) ---
 
 # --- analysis of run-ups: waterfall, Sub 1/2/3 (issue 4) ---
+from rotorjax.analysis.subsync import SubsyncResult as SubsyncResult  # noqa: E402
+from rotorjax.analysis.subsync import classify_subsynchronous as classify_subsynchronous  # noqa: E402
+from rotorjax.analysis.waterfall import WaterfallResult as WaterfallResult  # noqa: E402
+from rotorjax.analysis.waterfall import signal_waterfall as signal_waterfall  # noqa: E402
+from rotorjax.analysis.waterfall import stft as stft  # noqa: E402
+from rotorjax.analysis.waterfall import waterfall as waterfall  # noqa: E402
+from rotorjax.analysis.waterfall import whirl_signal as whirl_signal  # noqa: E402
+from rotorjax.plots.runup import plot_runup as plot_runup  # noqa: E402
 
 # --- housing (issue 5) ---
