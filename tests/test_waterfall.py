@@ -84,7 +84,7 @@ def test_detrend_removes_a_static_offset_only_near_0_hz():
     _, freq, kept = stft(signal, DT, WINDOW_S, detrend=False)
     _, _, removed = stft(signal, DT, WINDOW_S)
     np.testing.assert_allclose(np.abs(value_at(freq, kept.T, 0.0)), abs(0.5 - 2.0j), rtol=1e-12)
-    assert np.all(np.abs(value_at(freq, removed.T, 0.0)) < 1e-3)
+    assert np.all(np.abs(value_at(freq, removed.T, 0.0)) < 1e-12)
     far = np.abs(np.asarray(freq)) > 16.0
     np.testing.assert_allclose(np.asarray(removed)[:, far], np.asarray(kept)[:, far], atol=1e-12)
 

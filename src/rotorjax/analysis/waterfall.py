@@ -100,7 +100,7 @@ def window_centres(n_samples: int, dt: float, window_s: float, overlap: float) -
 
 
 def hann(n: int) -> np.ndarray:
-    """Periodic ("DFT-even") Hann window of ``n`` samples (Harris 1978, eq. 27a)."""
+    """Periodic ("DFT-even") Hann window of ``n`` samples (Harris 1978, Sec. V)."""
     return 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)
 
 
@@ -120,18 +120,18 @@ def stft(
     the first sample, the signed frequencies (ascending, ``-fs/2 .. fs/2 - df``), and
     the coefficients scaled as in the module docstring (a bin-centred tone of
     amplitude ``A`` gives ``|X| = A``; phase referred to the window centre).
-    ``detrend`` removes each window's mean first (the static offset, e.g. the gravity
-    sag of a journal); with the periodic Hann window this changes no bin more than
-    one bin away from 0 Hz. ``freq_max_hz`` keeps only ``|f| <= freq_max_hz``.
+    ``detrend`` removes each window's Hann-weighted mean (its 0 Hz coefficient) first:
+    a static offset (e.g. the gravity sag of a journal) vanishes exactly, and with the
+    periodic Hann window no bin more than one bin away from 0 Hz changes. ``freq_max_hz`` keeps only ``|f| <= freq_max_hz``.
     A real signal gives a spectrum symmetric in ``f``.
     """
     signal = jnp.asarray(signal)
     n_window, hop, n_windows = frame_layout(signal.shape[0], dt, window_s, overlap)
     starts = hop * np.arange(n_windows)
     frames = signal[starts[:, None] + np.arange(n_window)[None, :]]
-    if detrend:
-        frames = frames - jnp.mean(frames, axis=1, keepdims=True)
     window = hann(n_window)
+    if detrend:
+        frames = frames - (frames @ window / window.sum())[:, None]
     # (-1)^k moves the phase reference from the first sample to the centre sample N/2.
     centre_shift = (-1.0) ** np.arange(n_window)
     spectra = jnp.fft.fft(frames * window, axis=1) * (centre_shift / window.sum())
@@ -151,7 +151,7 @@ class SpectralPeak(eqx.Module):
     ``freq_hz`` and ``amplitude`` are refined from the ratio ``r`` of the larger
     neighbour bin to the maximum bin, exact for one tone under the Hann window
     (Grandke 1983, "Interpolation algorithms for discrete Fourier transforms of weighted
-    signals", IEEE Trans. Instrum. Meas. 32, eq. 23): the tone lies
+    signals", IEEE Trans. Instrum. Meas. 32(2)): the tone lies
     ``delta = (2 r - 1) / (r + 1)`` bins towards that neighbour and its amplitude is the
     bin value divided by the Hann kernel ``sinc(delta) / (1 - delta^2)``. ``index`` is
     the bin of the maximum (to read other channels' coefficients at the same bin);
