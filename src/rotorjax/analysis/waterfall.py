@@ -122,8 +122,9 @@ def stft(
     amplitude ``A`` gives ``|X| = A``; phase referred to the window centre).
     ``detrend`` removes each window's Hann-weighted mean (its 0 Hz coefficient) first:
     a static offset (e.g. the gravity sag of a journal) vanishes exactly, and with the
-    periodic Hann window no bin more than one bin away from 0 Hz changes. ``freq_max_hz`` keeps only ``|f| <= freq_max_hz``.
-    A real signal gives a spectrum symmetric in ``f``.
+    periodic Hann window no bin more than one bin away from 0 Hz changes.
+    ``freq_max_hz`` keeps only ``|f| <= freq_max_hz``. A real signal gives a spectrum
+    symmetric in ``f``.
     """
     signal = jnp.asarray(signal)
     n_window, hop, n_windows = frame_layout(signal.shape[0], dt, window_s, overlap)
