@@ -22,10 +22,22 @@ from rotorjax.model.rotor import Rotor as Rotor  # noqa: E402
 from rotorjax.model.shaft import Shaft as Shaft  # noqa: E402
 
 # --- films and floating ring bearings (issue 3) ---
+from rotorjax.analysis.bearing_equilibrium import FilmEquilibrium as FilmEquilibrium  # noqa: E402
+from rotorjax.analysis.bearing_equilibrium import (  # noqa: E402
+    FloatingRingEquilibrium as FloatingRingEquilibrium,
+)
+from rotorjax.analysis.bearing_equilibrium import static_equilibrium as static_equilibrium  # noqa: E402
+from rotorjax.analysis.linearise import FilmCoefficients as FilmCoefficients  # noqa: E402
+from rotorjax.analysis.linearise import (  # noqa: E402
+    FloatingRingCoefficients as FloatingRingCoefficients,
+)
+from rotorjax.analysis.linearise import linearise as linearise  # noqa: E402
 from rotorjax.model.films import Film as Film  # noqa: E402
 from rotorjax.model.films import FilmResult as FilmResult  # noqa: E402
 from rotorjax.model.films import film_state as film_state  # noqa: E402
 from rotorjax.model.films import short_bearing_force as short_bearing_force  # noqa: E402
+from rotorjax.model.floating_ring import BearingForces as BearingForces  # noqa: E402
+from rotorjax.model.floating_ring import FloatingRingBearing as FloatingRingBearing  # noqa: E402
 
 # --- run-up engine, speed profiles, results (issue 4) ---
 

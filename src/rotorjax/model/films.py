@@ -43,10 +43,11 @@ Special points:
 from typing import NamedTuple
 
 import equinox as eqx
-import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
+
+from rotorjax.model.validation import as_float, require_positive
 
 SATURATION_ECCENTRICITY = 0.995
 """Above this eccentricity the kernel evaluates a smoothly saturated offset (contact)."""
@@ -54,22 +55,6 @@ SATURATION_ECCENTRICITY = 0.995
 _Q_SATURATION = 1.0 - SATURATION_ECCENTRICITY**2
 _RHO_SQ_TINY = 1e-200
 """rho^2 below this counts as the rho = 0 point (where the force vanishes)."""
-
-
-def require_positive(owner: str, name: str, value) -> None:
-    """Raise ``ValueError`` naming ``owner.name`` unless every entry of a concrete value is > 0.
-
-    Tracers (inside jit, vmap, grad) are skipped, so the model pytrees stay transformable.
-    """
-    if isinstance(value, jax.core.Tracer):
-        return
-    array = np.asarray(value, dtype=float)
-    if not np.all(array > 0.0):
-        raise ValueError(f"{owner}.{name} must be > 0, got {value}")
-
-
-def _as_float(value) -> Float[Array, "..."]:
-    return jnp.asarray(value, dtype=float)
 
 
 class Film(eqx.Module):
@@ -80,14 +65,14 @@ class Film(eqx.Module):
     or differentiate with respect to any of them.
     """
 
-    radius: Float[Array, "..."] = eqx.field(converter=_as_float)
-    length: Float[Array, "..."] = eqx.field(converter=_as_float)
-    clearance: Float[Array, "..."] = eqx.field(converter=_as_float)
-    viscosity: Float[Array, "..."] = eqx.field(converter=_as_float)
+    radius: Float[Array, "..."] = eqx.field(converter=as_float)
+    length: Float[Array, "..."] = eqx.field(converter=as_float)
+    clearance: Float[Array, "..."] = eqx.field(converter=as_float)
+    viscosity: Float[Array, "..."] = eqx.field(converter=as_float)
 
     def __check_init__(self):
         for name in ("radius", "length", "clearance", "viscosity"):
-            require_positive("Film", name, getattr(self, name))
+            require_positive(f"Film.{name}", getattr(self, name))
 
     @property
     def force_coefficient(self) -> Float[Array, "..."]:
