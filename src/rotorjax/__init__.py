@@ -20,6 +20,8 @@ from rotorjax.model.linear_bearing import LinearBearing as LinearBearing  # noqa
 from rotorjax.model.materials import Material as Material  # noqa: E402
 from rotorjax.model.rotor import Rotor as Rotor  # noqa: E402
 from rotorjax.model.shaft import Shaft as Shaft  # noqa: E402
+from rotorjax.reduction.craig_bampton import craig_bampton as craig_bampton  # noqa: E402
+from rotorjax.reduction.reduced_model import ReducedModel as ReducedModel  # noqa: E402
 
 # --- films and floating ring bearings (issue 3) ---
 from rotorjax.analysis.bearing_equilibrium import FilmEquilibrium as FilmEquilibrium  # noqa: E402

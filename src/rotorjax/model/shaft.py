@@ -33,6 +33,8 @@ DOF_PER_NODE = 4
 _X_PLANE = np.array([0, 3, 4, 7])  # (x1, rot_y1, x2, rot_y2): planar (w, phi), phi = dx/dz
 _Y_PLANE = np.array([1, 2, 5, 6])  # (y1, rot_x1, y2, rot_x2) = S (w, phi), phi = dy/dz
 _S = np.diag([1.0, -1.0, 1.0, -1.0])
+_PICK_X = np.eye(2 * DOF_PER_NODE)[_X_PLANE]  # (4, 8) selection of the x-z plane DOFs
+_PICK_Y = np.eye(2 * DOF_PER_NODE)[_Y_PLANE]
 
 
 def cowper_shear_coefficient(inner_diameter, outer_diameter, nu):
@@ -80,12 +82,9 @@ def _planar_matrices(length, area, inertia, kappa, material):
 
 def _embed(xx, yy, xy=None, yx=None):
     """Place planar 4x4 blocks into the 8x8 element matrix of ``(x, y, rot_x, rot_y)``."""
-    out = jnp.zeros((2 * DOF_PER_NODE, 2 * DOF_PER_NODE))
-    out = out.at[np.ix_(_X_PLANE, _X_PLANE)].set(xx)
-    out = out.at[np.ix_(_Y_PLANE, _Y_PLANE)].set(yy)
+    out = _PICK_X.T @ xx @ _PICK_X + _PICK_Y.T @ yy @ _PICK_Y
     if xy is not None:
-        out = out.at[np.ix_(_X_PLANE, _Y_PLANE)].set(xy)
-        out = out.at[np.ix_(_Y_PLANE, _X_PLANE)].set(yx)
+        out = out + _PICK_X.T @ xy @ _PICK_Y + _PICK_Y.T @ yx @ _PICK_X
     return out
 
 
@@ -97,7 +96,8 @@ def _element_matrices(length, area, inertia, kappa, material):
     stiff = _embed(stiffness, _S @ stiffness @ _S)
     # G = rho J int(N_rx^T N_ry - N_ry^T N_rx) dz with rho J = 2 rho I, N_ry = N_phi on the
     # x-plane DOFs and N_rx = -N_phi S on the y-plane DOFs.
-    gyro = _embed(jnp.zeros((4, 4)), jnp.zeros((4, 4)), 2.0 * rotary @ _S, -2.0 * _S @ rotary)
+    zero = jnp.zeros((4, 4))
+    gyro = _embed(zero, zero, 2.0 * rotary @ _S, -2.0 * _S @ rotary)
     return mass, stiff, gyro
 
 
