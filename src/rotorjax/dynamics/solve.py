@@ -109,7 +109,7 @@ def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | Non
         args=(system, profile), saveat=saveat, stepsize_controller=controller,
         max_steps=settings.max_steps_per_segment, event=event, throw=False,
     )
-    channels, (y_end,) = sol.ys[0], sol.ys[1]
+    channels, y_end = sol.ys[0], sol.ys[1]
     return WindowSolution(
         ts=sol.ts[0], channels=channels, y_end=y_end[0], t_end=sol.ts[1][0], result=sol.result,
         num_steps=sol.stats["num_steps"], num_accepted_steps=sol.stats["num_accepted_steps"],

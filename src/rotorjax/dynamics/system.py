@@ -51,9 +51,8 @@ class RunUpSystem(eqx.Module):
     scale: Float[Array, " n"]  # physical reduced coordinate = scale * z
     journal_rows: Float[Array, "nb 2 n"]
     probe_rows: Float[Array, "np 2 n"]
-    unbalance_rows: Float[Array, "nu 2 n"]
-    unbalance_mass_radius: Float[Array, " nu"]
-    unbalance_phase: Float[Array, " nu"]
+    T: Float[Array, "N n"]  # reduction basis: full rotor DOFs = T @ q
+    rotor: eqx.Module  # the full rotor, for its unbalance forces
     gravity_force: Float[Array, " n"]
     bearings: tuple
     length_scale: float
@@ -105,12 +104,7 @@ class RunUpSystem(eqx.Module):
         p, forces = self.bearing_forces(t, x, profile)
         omega, domega, angle = profile.omega(t), profile.domega(t), profile.angle(t)
 
-        phase = angle + self.unbalance_phase
-        unbalance = self.unbalance_mass_radius[:, None] * (
-            omega**2 * jnp.stack([jnp.cos(phase), jnp.sin(phase)], axis=-1)
-            + domega * jnp.stack([-jnp.sin(phase), jnp.cos(phase)], axis=-1)
-        )
-        f = (jnp.einsum("uan,ua->n", self.unbalance_rows, unbalance) + self.gravity_force
+        f = (self.T.T @ self.rotor.unbalance_force(angle, omega, domega) + self.gravity_force
              + jnp.einsum("ban,ba->n", self.journal_rows, forces.on_journal))
         q, qd = p["q"], p["qd"]
         qdd = self.M_inv @ (f - (self.C + omega * self.G) @ qd - (self.K + domega * self.K_acc) @ q)
@@ -197,9 +191,6 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
     scale = _modal_scale(T, names, length_scale)
     gravity_field = jnp.array([-model.gravity if n.startswith("y") else 0.0 for n in names])
     gravity_force = T.T @ (rotor.M @ gravity_field)
-    unbalances = tuple(rotor.unbalances)
-    unbalance_rows = (jnp.stack([_rows(names, T, u.node) for u in unbalances])
-                      if unbalances else jnp.zeros((0, 2, T.shape[1])))
     housing = model.housing if coupling == "coupled" else None
     if coupling == "coupled" and housing is None:
         raise ValueError("coupling='coupled' needs a model with a housing")
@@ -211,9 +202,8 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         scale=scale,
         journal_rows=jnp.stack([_rows(names, T, b.node) for b in model.bearings]),
         probe_rows=jnp.stack([_rows(names, T, node) for node in model.probe_nodes]),
-        unbalance_rows=unbalance_rows,
-        unbalance_mass_radius=jnp.asarray([u.mass_radius for u in unbalances], dtype=float),
-        unbalance_phase=jnp.asarray([u.phase for u in unbalances], dtype=float),
+        T=T,
+        rotor=rotor,
         gravity_force=gravity_force,
         bearings=tuple(model.bearings),
         length_scale=length_scale,
