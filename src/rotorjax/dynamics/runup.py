@@ -24,6 +24,7 @@ from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
 from rotorjax.dynamics.system import build_system
 from rotorjax.io.results import CHANNEL_DIMS, ResultWriter, RunUpResult, read_attrs, read_checkpoint
+from rotorjax.model.floating_ring import check_contact, contact_message
 
 
 class RunUpError(RuntimeError):
@@ -160,7 +161,7 @@ def run_up(
         bar.update(1)
         bar.set_postfix(t=f"{float(sol.t_end):.3f}s", speed=f"{speed_now:.0f}Hz")
         if status != "ok":
-            message = _stop_message(status, system, profile, sol)
+            message = _stop_message(status, system, profile, sol, bearings)
             break
     bar.close()
     wall = time.perf_counter() - wall_start
@@ -176,6 +177,7 @@ def run_up(
             clearance_outer=clearance_outer, attrs={**attrs, "status": status,
                                                     "run_info": run_info,
                                                     "rotorjax_version": __version__},
+            final_state=y0,
         )
     if message and progress:
         print(message)
@@ -190,19 +192,22 @@ def _checkpoint(segment, y, stats):
     return {"segment": segment, "state": np.asarray(y), **stats}
 
 
-def _stop_message(status, system, profile, sol):
+def _stop_message(status, system, profile, sol, bearing_names):
     t = float(sol.t_end)
     speed = float(profile.speed_hz(t))
     where = f"at t = {t:.6f} s, rotor speed {speed:.1f} Hz"
     if status == "contact":
         _, forces = system.bearing_forces(sol.t_end, sol.y_end, profile)
-        eps_i = np.asarray(forces.eccentricity_inner)
-        eps_o = np.asarray(forces.eccentricity_outer)
-        film = "inner" if eps_i.max() >= eps_o.max() else "outer"
-        eps = eps_i if film == "inner" else eps_o
-        bearing = int(np.argmax(eps))
-        return (f"run-up stopped: film contact {where}: {film} film of bearing {bearing} "
-                f"reached eccentricity {eps.max():.3f}")
+        messages = []
+        for i, bearing in enumerate(system.bearings):
+            eps_i = float(forces.eccentricity_inner[i])
+            eps_o = float(forces.eccentricity_outer[i])
+            flags = check_contact(eps_i, eps_o, bearing.contact_threshold)
+            if int(flags):
+                messages.append(contact_message(
+                    bearing, flags, time=t, speed_hz=speed, eccentricity_inner=eps_i,
+                    eccentricity_outer=eps_o, bearing_name=f"{bearing_names[i]} bearing"))
+        return "run-up stopped by film contact: " + "; ".join(messages)
     if status == "max_steps":
         return f"run-up stopped: maximum number of steps per segment reached {where}"
     if status == "step_size_collapse":

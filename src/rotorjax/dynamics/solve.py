@@ -11,6 +11,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from rotorjax.dynamics.root_finder import ConvergingChord
+from rotorjax.model.floating_ring import check_contact
 
 IMPLICIT_SOLVERS = {
     "Kvaerno3": dfx.Kvaerno3,
@@ -68,8 +69,8 @@ def _contact(t, x, args, **kwargs):
     system, profile = args
     thresholds = jnp.stack([b.contact_threshold for b in system.bearings])
     _, forces = system.bearing_forces(t, x, profile)
-    eps = jnp.maximum(forces.eccentricity_inner, forces.eccentricity_outer)
-    return jnp.any(eps > thresholds)
+    flags = check_contact(forces.eccentricity_inner, forces.eccentricity_outer, thresholds)
+    return jnp.any(flags > 0)
 
 
 class WindowSolution(eqx.Module):
@@ -86,14 +87,21 @@ class WindowSolution(eqx.Module):
     num_rejected_steps: jnp.ndarray
 
 
-@eqx.filter_jit
 def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | None = None):
     """Integrate the run-up ODE of ``system`` from (t0, y0) to t1, sampling at ``ts``.
 
-    Never raises on solver failure: ``result`` says what happened (successful,
-    event = film contact, max steps, dt below dtmin, ...).
+    Compiled once per system structure, settings and number of samples: the times are
+    passed as arrays, so consecutive segments reuse the compiled solve. Never raises
+    on solver failure: ``result`` says what happened (successful, event = film
+    contact, max steps, dt below dtmin, ...).
     """
     settings = SolverSettings() if settings is None else settings
+    times = (jnp.asarray(t, dtype=float) for t in (t0, t1, ts))
+    return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings)
+
+
+@eqx.filter_jit
+def _solve_window(system, profile, y0, t0, t1, ts, settings):
     controller = dfx.PIDController(
         rtol=settings.rtol, atol=settings.atol, dtmin=settings.dtmin, pcoeff=0.3, icoeff=0.4
     )

@@ -147,11 +147,6 @@ class RunUpSystem(eqx.Module):
             "shell_force": forces.on_shell,
         }
 
-    def max_eccentricity(self, t, x, profile):
-        """Largest film eccentricity of all films (for contact detection)."""
-        _, forces = self.bearing_forces(t, x, profile)
-        return jnp.maximum(jnp.max(forces.eccentricity_inner), jnp.max(forces.eccentricity_outer))
-
     def initial_state(self, ring_speed_ratio: float = 0.0, omega0: float = 0.0):
         """Centred, at rest (rings spinning at ``ring_speed_ratio * omega0``)."""
         x = jnp.zeros(self.layout.size)

@@ -155,10 +155,12 @@ class RunUpResult:
 
     @classmethod
     def from_arrays(cls, time, channels, *, probes, bearings, clearance_inner, clearance_outer,
-                    attrs):
+                    attrs, final_state=None):
         """Build from sampled channels (``channels[name]`` with time first, see CHANNEL_DIMS).
 
         Attributes that are not strings or numbers are stored as JSON strings.
+        ``final_state`` (the scaled ODE state at the last sample) is kept as the
+        variable ``final_state`` so that a later solve can start from it.
         """
         data_vars = {
             name: (("time", *dims), np.asarray(channels[name]))
@@ -166,6 +168,8 @@ class RunUpResult:
         }
         data_vars["clearance_inner"] = (("bearing",), np.asarray(clearance_inner, dtype=float))
         data_vars["clearance_outer"] = (("bearing",), np.asarray(clearance_outer, dtype=float))
+        if final_state is not None:
+            data_vars["final_state"] = (("state",), np.asarray(final_state, dtype=float))
         coords = {"time": np.asarray(time), "probe": list(probes), "bearing": list(bearings),
                   "axis": ["x", "y"]}
         flat_attrs = {k: v if isinstance(v, (str, int, float)) else json.dumps(v)
@@ -185,10 +189,12 @@ class RunUpResult:
             channels = {name: np.asarray(samples[name]) for name in CHANNEL_DIMS}
             clearance_inner = np.asarray(f["clearance_inner"])
             clearance_outer = np.asarray(f["clearance_outer"])
+        checkpoint = read_checkpoint(path)
         probes, bearings = attrs.pop("probes"), attrs.pop("bearings")
         return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
                                clearance_inner=clearance_inner,
-                               clearance_outer=clearance_outer, attrs=attrs)
+                               clearance_outer=clearance_outer, attrs=attrs,
+                               final_state=None if checkpoint is None else checkpoint["state"])
 
     def save(self, path):
         """Write a complete result file (same layout as a run-up writes)."""
@@ -202,5 +208,6 @@ class RunUpResult:
             clearance_outer=d["clearance_outer"].values,
             attrs=attrs,
         )
-        writer.append(d["time"].values, {n: d[n].values for n in CHANNEL_DIMS}, {})
+        checkpoint = {} if "final_state" not in d else {"state": d["final_state"].values}
+        writer.append(d["time"].values, {n: d[n].values for n in CHANNEL_DIMS}, checkpoint)
         writer.finish(self.status)
