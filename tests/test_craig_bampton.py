@@ -160,3 +160,19 @@ def test_jit_vmap_and_grad_through_the_reduction():
         h[k] = 1e-6 * x0[k]
         fd = (lowest_reduced_frequency_hz(*(x0 + h)) - lowest_reduced_frequency_hz(*(x0 - h)))
         assert np.isfinite(grad[k]) and np.isclose(grad[k], fd / (2 * h[k]), rtol=1e-5)
+
+
+def test_reference_rotor_on_journal_bearings_within_half_a_percent():
+    """Journal x, y as interface, 10 fixed-interface modes: the lowest 6 frequencies of
+    the supported reference rotor stay within 0.5 % of the full model up to 3500 Hz."""
+    from rotorjax.presets import REFERENCE_ROTOR_NODES as nodes
+    from rotorjax.presets import reference_rotor
+
+    rotor = reference_rotor()
+    journals = (nodes.compressor_bearing, nodes.turbine_bearing)
+    supports = [rj.LinearBearing(node=k, kxx=1e6, kyy=1e6, cxx=30.0, cyy=30.0) for k in journals]
+    reduced = craig_bampton(rotor, [f"{d}{k}" for k in journals for d in "xy"], n_modes=10)
+    speeds = jnp.array([0.0, 1000.0, 2000.0, 3500.0])
+    error = np.asarray(rj.reduction_error(rotor, reduced, speeds, supports, n_freqs=6))
+    assert error.shape == (4, 6)
+    assert np.abs(error).max() < 5e-3, error

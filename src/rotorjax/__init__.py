@@ -20,7 +20,14 @@ from rotorjax.model.linear_bearing import LinearBearing as LinearBearing  # noqa
 from rotorjax.model.materials import Material as Material  # noqa: E402
 from rotorjax.model.rotor import Rotor as Rotor  # noqa: E402
 from rotorjax.model.shaft import Shaft as Shaft  # noqa: E402
+from rotorjax.presets import REFERENCE_ROTOR_NODES as REFERENCE_ROTOR_NODES  # noqa: E402
+from rotorjax.presets import reference_rotor as reference_rotor  # noqa: E402
 from rotorjax.reduction.craig_bampton import craig_bampton as craig_bampton  # noqa: E402
+from rotorjax.reduction.craig_bampton import reduction_error as reduction_error  # noqa: E402
+from rotorjax.reduction.modal import CampbellResult as CampbellResult  # noqa: E402
+from rotorjax.reduction.modal import ModalResult as ModalResult  # noqa: E402
+from rotorjax.reduction.modal import campbell as campbell  # noqa: E402
+from rotorjax.reduction.modal import modal_analysis as modal_analysis  # noqa: E402
 from rotorjax.reduction.reduced_model import ReducedModel as ReducedModel  # noqa: E402
 
 # --- films and floating ring bearings (issue 3) ---

@@ -17,6 +17,7 @@ import numpy as np
 from jax.scipy.linalg import solve_triangular
 
 from rotorjax.reduction.eigen import eigh
+from rotorjax.reduction.modal import campbell
 from rotorjax.reduction.reduced_model import ReducedModel
 
 
@@ -91,3 +92,11 @@ def craig_bampton(structure, interface_dofs, n_modes: int) -> ReducedModel:
         interface_dofs=b,
         full_dof_names=names,
     )
+
+
+def reduction_error(full, reduced, speeds_hz, supports=(), n_freqs: int = 6):
+    """Relative error ``f_reduced / f_full - 1`` of the lowest ``n_freqs`` damped natural
+    frequencies, shape ``(n_speeds, n_freqs)``, both models on the same ``supports``."""
+    f_full = campbell(full, speeds_hz, supports, n_modes=n_freqs).frequencies_hz
+    f_reduced = campbell(reduced, speeds_hz, supports, n_modes=n_freqs).frequencies_hz
+    return f_reduced / f_full - 1.0

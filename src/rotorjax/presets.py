@@ -1,0 +1,78 @@
+"""Ready-made models.
+
+``reference_rotor``: a small passenger-car turbocharger rotor, 0.20 kg and 130 mm long,
+with the masses and positions of the starting parameter set in
+shared/design/PHYSICS.md (compressor wheel 35 g at 15 mm, journals at 50 and 80 mm,
+turbine wheel 95 g at 110 mm, shaft about 70 g, z from the compressor nose).
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from rotorjax.model.disk import Disk, Unbalance
+from rotorjax.model.materials import Material
+from rotorjax.model.rotor import Rotor
+from rotorjax.model.shaft import Shaft
+
+
+class ReferenceRotorNodes(NamedTuple):
+    """Node indices of the wheels and journals of ``reference_rotor``."""
+
+    compressor: int
+    compressor_bearing: int
+    turbine_bearing: int
+    turbine: int
+
+
+REFERENCE_ROTOR_NODES = ReferenceRotorNodes(compressor=3, compressor_bearing=10,
+                                            turbine_bearing=16, turbine=22)
+
+# Shaft sections [mm]: (start, end, outer diameter). Journals of 7 mm (film radius
+# R_i = 3.5 mm); the thrust collar, seal and turbine hub are modelled as shaft sections
+# of 10-11 mm, which gives the ~70 g shaft of the parameter set.
+_SECTIONS_MM = (
+    (0.0, 10.0, 7.0),  # nose: thread and nut
+    (10.0, 25.0, 8.0),  # compressor wheel bore
+    (25.0, 45.0, 10.0),  # thrust collar and oil slinger
+    (45.0, 55.0, 7.0),  # compressor-side journal
+    (55.0, 75.0, 9.0),  # between the bearings
+    (75.0, 85.0, 7.0),  # turbine-side journal
+    (85.0, 100.0, 10.0),  # piston-ring seal and heat shield
+    (100.0, 130.0, 11.0),  # turbine hub (friction weld)
+)
+_ELEMENT_LENGTH_MM = 5.0
+# Wheel inertias of a wheel of diameter D and axial length h: Ip = c m (D/2)^2 with
+# c = 0.4 between a solid disk (1/2) and a solid cone (3/10), Id = Ip / 2 + m h^2 / 12.
+_WHEEL_SHAPE_FACTOR = 0.4
+_UNBALANCE = 1e-7  # kg m (0.1 g mm on each wheel, PHYSICS.md)
+
+
+def wheel_inertias(mass, diameter, axial_length, shape_factor=_WHEEL_SHAPE_FACTOR):
+    """``(Ip, Id)`` [kg m^2] of a turbocharger wheel, see the module constants."""
+    Ip = shape_factor * mass * (diameter / 2.0) ** 2
+    return Ip, Ip / 2.0 + mass * axial_length**2 / 12.0
+
+
+def reference_rotor() -> Rotor:
+    """The reference turbocharger rotor: 26 Timoshenko elements of 5 mm, steel shaft.
+
+    Compressor wheel: 35 g, 40 mm diameter, 20 mm long, at 15 mm; turbine wheel: 95 g,
+    35 mm diameter, 20 mm long, at 110 mm; 0.1 g mm unbalance on each wheel (phase 0).
+    Node indices: ``REFERENCE_ROTOR_NODES``. No damping of its own.
+    """
+    steel = Material(E=211e9, G=81.2e9, rho=7810.0)
+    nodes_mm = np.arange(0.0, _SECTIONS_MM[-1][1] + _ELEMENT_LENGTH_MM / 2, _ELEMENT_LENGTH_MM)
+    centres_mm = 0.5 * (nodes_mm[:-1] + nodes_mm[1:])
+    diameters_mm = np.select([(centres_mm > a) & (centres_mm < b) for a, b, _ in _SECTIONS_MM],
+                             [d for _, _, d in _SECTIONS_MM])
+    shaft = Shaft(nodes=nodes_mm * 1e-3, outer_diameters=diameters_mm * 1e-3, material=steel)
+
+    n = REFERENCE_ROTOR_NODES
+    compressor = Disk(n.compressor, 0.035, *wheel_inertias(0.035, 0.040, 0.020))
+    turbine = Disk(n.turbine, 0.095, *wheel_inertias(0.095, 0.035, 0.020))
+    return Rotor(
+        shaft=shaft,
+        disks=(compressor, turbine),
+        unbalances=(Unbalance(compressor, _UNBALANCE), Unbalance(turbine, _UNBALANCE)),
+    )
