@@ -227,6 +227,9 @@ def test_grad_of_natural_frequency_matches_finite_differences():
         fd = (f(x0 + h) - f(x0 - h)) / (2 * h[k])
         assert np.isclose(grad[k], fd, rtol=1e-5), (k, grad[k], fd)
     assert grad[0] > 0 and grad[1] < 0 and grad[2] > 0
+    # vmap over the parameters: a batch of designs in one call
+    batch = jnp.stack([x0, x0 * jnp.array([1.1, 1.0, 1.0]), x0 * jnp.array([1.0, 1.0, 2.0])])
+    np.testing.assert_allclose(jax.vmap(f)(batch), [f(x) for x in batch], rtol=1e-10)
 
 
 def test_campbell_plot(tmp_path):

@@ -15,6 +15,8 @@ Whirl direction. For a mode ``x = Re(u e^{i omega t})``, ``y = Re(v e^{i omega t
 each node, the orbit runs from +x toward +y (forward, with the spin) when
 ``Im(u conj(v)) > 0``. The mode's label is the sign of this orbit area summed over all
 nodes that have ``x{i}`` and ``y{i}`` DOFs (for a reduced model, in physical DOFs).
+Where x and y modes are degenerate (an isotropic rotor at rest) any combination is an
+eigenvector and the label is arbitrary; at speed the gyroscopic splitting fixes it.
 """
 
 import equinox as eqx
