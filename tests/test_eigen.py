@@ -50,11 +50,12 @@ def test_repeated_eigenvalues_keep_finite_derivatives():
     perturbation = jnp.asarray(np.random.default_rng(0).normal(size=(4, 4)))
     perturbation = perturbation + perturbation.T
 
+    @jax.jit
     def pair_projector(x):
         vectors = eigh(a + x * perturbation)[1][:, 1:3]
         return vectors @ vectors.T
 
-    derivative = jax.jacfwd(pair_projector)(0.0)
+    derivative = jax.jit(jax.jacfwd(pair_projector))(0.0)
     assert np.all(np.isfinite(derivative))
     np.testing.assert_allclose(derivative, central_difference(pair_projector, 0.0, 1.0, h=1e-7),
                                atol=1e-6)
