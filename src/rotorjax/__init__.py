@@ -49,6 +49,19 @@ from rotorjax.model.floating_ring import BearingForces as BearingForces  # noqa:
 from rotorjax.model.floating_ring import FloatingRingBearing as FloatingRingBearing  # noqa: E402
 
 # --- run-up engine, speed profiles, results (issue 4) ---
+from rotorjax.dynamics.runup import RunUpError as RunUpError
+from rotorjax.dynamics.runup import run_up as run_up
+from rotorjax.dynamics.solve import SolverSettings as SolverSettings
+from rotorjax.dynamics.solve import WindowSolution as WindowSolution
+from rotorjax.dynamics.solve import solve_window as solve_window
+from rotorjax.dynamics.speed import AbstractSpeedProfile as AbstractSpeedProfile
+from rotorjax.dynamics.speed import ConstantSpeed as ConstantSpeed
+from rotorjax.dynamics.speed import LinearRamp as LinearRamp
+from rotorjax.dynamics.speed import TabulatedSpeed as TabulatedSpeed
+from rotorjax.dynamics.system import RunUpSystem as RunUpSystem
+from rotorjax.dynamics.system import build_system as build_system
+from rotorjax.io.results import RunUpResult as RunUpResult
+from rotorjax.model.turbocharger import Turbocharger as Turbocharger
 
 # --- analysis of run-ups: waterfall, Sub 1/2/3 (issue 4) ---
 from rotorjax.analysis.subsync import SubsyncResult as SubsyncResult  # noqa: E402

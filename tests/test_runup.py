@@ -1,0 +1,170 @@
+"""Run-up engine: physics checks, SciPy cross-check, contact stop, resume.
+
+All tests share one small model and one solver configuration so that the compiled
+segment solve is reused (compilation dominates the cost of these tests).
+"""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import rotorjax as rj
+from rotorjax.dynamics import runup as runup_module
+from rotorjax.dynamics.runup import run_up
+from rotorjax.dynamics.solve import SolverSettings, solve_window
+from rotorjax.dynamics.speed import ConstantSpeed, LinearRamp
+from rotorjax.dynamics.system import build_system
+from rotorjax.model.turbocharger import Turbocharger
+
+SETTINGS = SolverSettings(segment_duration=0.02, samples_per_revolution=8)
+GRAVITY = 9.81
+
+
+def small_turbocharger(gravity=GRAVITY, unbalance=0.0, wheel_masses=(0.035, 0.095)):
+    """A 0.2 kg rotor on two floating ring bearings (PHYSICS.md starting set), 8 elements."""
+    z = np.array([0.0, 15.0, 32.5, 50.0, 65.0, 80.0, 95.0, 110.0, 130.0]) * 1e-3
+    steel = rj.Material(E=211e9, G=81.2e9, rho=7810.0)
+    shaft = rj.Shaft(nodes=z, outer_diameters=np.full(8, 8e-3), material=steel)
+    rotor = rj.Rotor(
+        shaft=shaft,
+        disks=[rj.Disk(node=1, mass=wheel_masses[0], Ip=5.7e-6, Id=3.5e-6),
+               rj.Disk(node=7, mass=wheel_masses[1], Ip=1.2e-5, Id=7.0e-6)],
+        unbalances=[rj.Unbalance(node=1, mass_radius=unbalance),
+                    rj.Unbalance(node=7, mass_radius=unbalance)],
+    )
+    inner = rj.Film(radius=3.5e-3, length=4.5e-3, clearance=12e-6, viscosity=6e-3)
+    outer = rj.Film(radius=5.75e-3, length=5.5e-3, clearance=29e-6, viscosity=10e-3)
+    bearings = tuple(rj.FloatingRingBearing(node=n, inner=inner, outer=outer, ring_mass=2.5e-3,
+                                            ring_inertia=5.7e-8) for n in (3, 5))
+    return Turbocharger(rotor=rotor, bearings=bearings, probe_nodes=(0,),
+                        probe_names=("compressor_nose",), n_modes=4, gravity=gravity)
+
+
+def _bearing_loads(model):
+    """Static reactions of the two bearings (statically determinate rotor)."""
+    rotor = model.rotor
+    nodes = np.asarray(rotor.shaft.nodes)
+    z1, z2 = nodes[model.bearings[0].node], nodes[model.bearings[1].node]
+    names = rotor.dof_names
+    y = np.array([n.startswith("y") for n in names])
+    weights = np.asarray(rotor.M)[np.ix_(y, y)].sum(axis=1) * model.gravity
+    z_nodes = nodes[[int(n[1:]) for n in np.array(names)[y]]]
+    total = weights.sum()
+    moment = (weights * z_nodes).sum()
+    w2 = (moment - total * z1) / (z2 - z1)
+    return np.array([total - w2, w2])
+
+
+@pytest.fixture(scope="module")
+def settled():
+    """A balanced rotor at a constant 60 Hz, run long enough to settle.
+
+    The wheel masses put the centre of mass near the compressor bearing: with the
+    default masses the compressor bearing is almost unloaded and whirls (unstable).
+    """
+    model = small_turbocharger(wheel_masses=(0.1, 0.03))
+    return model, run_up(model, ConstantSpeed(60.0, duration=0.3), settings=SETTINGS,
+                         progress=False)
+
+
+def test_balanced_rotor_settles_to_static_equilibrium_of_each_bearing(settled):
+    model, result = settled
+    assert result.status == "ok"
+    loads = _bearing_loads(model)
+    end = result.data.isel(time=-1)
+    for i, bearing in enumerate(model.bearings):
+        eq = rj.static_equilibrium(bearing, load=loads[i], speed_hz=60.0, gravity=GRAVITY)
+        np.testing.assert_allclose(end["eccentricity_inner"].values[i], eq.eccentricity_inner,
+                                   rtol=0.02)
+        np.testing.assert_allclose(end["eccentricity_outer"].values[i], eq.eccentricity_outer,
+                                   rtol=0.02)
+        np.testing.assert_allclose(end["ring_speed_hz"].values[i] / 60.0, eq.ring_speed_ratio,
+                                   rtol=0.02)
+        np.testing.assert_allclose(end["journal_disp"].values[i], eq.journal_position,
+                                   atol=0.02 * bearing.inner.clearance)
+
+
+def test_ring_speed_ratio_is_physical_and_near_small_eccentricity_formula(settled):
+    model, result = settled
+    ratio = result["ring_speed_hz"].values / result["speed_hz"].values.clip(1e-9)[:, None]
+    assert np.all((ratio >= 0.0) & (ratio < 1.0))
+    # The lightly loaded turbine bearing runs at small eccentricity: near the RSR formula
+    # (its outer film at eps ~0.3 lowers the ratio by ~5 %), the loaded one well below.
+    formula = float(model.bearings[1].centred_ring_speed_ratio)
+    assert ratio[-1, 1] == pytest.approx(formula, rel=0.06)
+    assert ratio[-1, 0] < ratio[-1, 1]
+
+
+def test_kvaerno5_agrees_with_scipy_radau_on_the_same_right_hand_side(settled):
+    model, result = settled
+    system = build_system(model)
+    profile = LinearRamp(speed_hz_start=60.0, speed_hz_end=560.0, duration=1.0)
+    y0 = jnp.asarray(result["final_state"].values)
+    t1 = 0.01
+    ts = np.linspace(0.0, t1, 21)[1:]
+    ours = solve_window(system, profile, y0, 0.0, t1, jnp.asarray(ts), SETTINGS)
+    f = jax.jit(lambda t, y: system.vector_field(t, y, profile))
+    jac = jax.jit(jax.jacfwd(lambda t, y: system.vector_field(t, y, profile), argnums=1))
+    ref = solve_ivp(lambda t, y: np.asarray(f(t, y)), (0.0, t1), np.asarray(y0), method="Radau",
+                    t_eval=ts, jac=lambda t, y: np.asarray(jac(t, y)), rtol=1e-9, atol=1e-11)
+    assert ref.success
+    journal_ref = np.stack([np.asarray(system.physical(y)["journal_pos"]) for y in ref.y.T])
+    np.testing.assert_allclose(ours.channels["journal_disp"], journal_ref,
+                               atol=1e-3 * model.bearings[0].inner.clearance)
+
+
+def test_contact_stops_the_run_with_time_speed_film_and_bearing():
+    model = small_turbocharger(gravity=300 * GRAVITY)
+    result = run_up(model, LinearRamp(0.0, 100.0, 1.0), settings=SETTINGS, progress=False,
+                    t_end=0.1)
+    assert result.status == "contact"
+    info = result.attr("run_info")
+    assert "film contact" in info["message"] and "rotor speed" in info["message"]
+    assert "turbine bearing" in info["message"] or "compressor bearing" in info["message"]
+    last = result.data.isel(time=-1)
+    assert float(last["time"]) < 0.1
+    eps = np.maximum(last["eccentricity_inner"].values, last["eccentricity_outer"].values)
+    assert np.all(np.isfinite(eps)) and eps.max() < 1.2
+
+
+def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch):
+    model = small_turbocharger(unbalance=1e-7)
+    profile = LinearRamp(0.0, 3500.0, 10.0)
+    full = run_up(model, profile, settings=SETTINGS, t_end=0.06, out=tmp_path / "full.h5",
+                  progress=False)
+    assert full.status == "ok"
+
+    calls = {"n": 0}
+    original = runup_module.solve_window
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(runup_module, "solve_window", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_up(model, profile, settings=SETTINGS, t_end=0.06, out=tmp_path / "part.h5",
+               progress=False)
+    monkeypatch.setattr(runup_module, "solve_window", original)
+    partial = rj.RunUpResult.load(tmp_path / "part.h5")
+    assert partial.data.sizes["time"] < full.data.sizes["time"]
+    resumed = run_up(model, profile, settings=SETTINGS, t_end=0.06, resume=tmp_path / "part.h5",
+                     progress=False)
+    assert resumed.status == "ok"
+    np.testing.assert_array_equal(resumed["time"].values, full["time"].values)
+    np.testing.assert_allclose(resumed["journal_disp"].values, full["journal_disp"].values,
+                               rtol=0, atol=1e-15)
+
+
+def test_resume_refuses_a_file_of_another_model(tmp_path):
+    model = small_turbocharger()
+    run_up(model, LinearRamp(), settings=SETTINGS, t_end=0.02, out=tmp_path / "a.h5",
+           progress=False)
+    other = small_turbocharger(gravity=2 * GRAVITY)
+    with pytest.raises(runup_module.RunUpError, match="model"):
+        run_up(other, LinearRamp(), settings=SETTINGS, t_end=0.02, resume=tmp_path / "a.h5",
+               progress=False)
