@@ -230,11 +230,13 @@ def _element_dofs(elements):
     return per_node.reshape(len(pairs), 2 * DOF_PER_NODE)
 
 
+@eqx.filter_jit
 def frame_matrices(frame: BeamFrame):
     """Assembled global mass and stiffness matrices (n_dof x n_dof) of a frame.
 
     Element matrices are vmapped over the elements and scattered into the global
-    matrices in one indexed add (no Python loop over elements).
+    matrices in one indexed add (no Python loop over elements). Compiled once per
+    frame layout (elements and mass nodes are static).
     """
     ends = np.asarray(frame.elements, dtype=int).reshape(-1, 2)
     K_el, M_el = jax.vmap(element_matrices)(
