@@ -27,14 +27,82 @@ def main() -> None:
     """rotorjax command line."""
 
 
-def _rotor_and_bearing_nodes(preset: str):
-    from rotorjax.presets import REFERENCE_ROTOR_NODES, reference_rotor
-
+def _check_preset(preset: str) -> None:
     if preset not in ROTOR_PRESETS:
         raise typer.BadParameter(f"unknown preset {preset!r}; choose from {ROTOR_PRESETS}",
                                  param_hint="--preset")
+
+
+def _rotor_and_bearing_nodes(preset: str):
+    from rotorjax.presets import REFERENCE_ROTOR_NODES, reference_rotor
+
+    _check_preset(preset)
     nodes = REFERENCE_ROTOR_NODES
     return reference_rotor(), (nodes.compressor_bearing, nodes.turbine_bearing)
+
+
+def _turbocharger(preset: str, config: Path | None):
+    if config is not None:
+        from rotorjax.io.config import ConfigError, load_model
+
+        try:
+            return load_model(config)
+        except (ConfigError, OSError) as error:
+            raise typer.BadParameter(str(error), param_hint="--config") from error
+    from rotorjax.presets import passenger_car
+
+    _check_preset(preset)
+    return passenger_car()
+
+
+@app.command("run-up")
+def run_up_command(
+    preset: Annotated[str, typer.Option(help=f"model preset, one of {ROTOR_PRESETS}")] = (
+        "passenger-car"
+    ),
+    config: Annotated[Path | None, typer.Option(help="model TOML file (instead of --preset)",
+                                                exists=True, dir_okay=False)] = None,
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("results"),
+    speed_max: Annotated[float, typer.Option(min=1.0, help="top rotor speed of the ramp [Hz]")] = (
+        3500.0
+    ),
+    ramp_rate: Annotated[float, typer.Option(min=1.0, help="run-up rate [Hz/s]")] = 350.0,
+    t_end: Annotated[float | None, typer.Option(min=0.0, help="stop at this time [s]")] = None,
+    solver: Annotated[str, typer.Option(help="diffrax solver name")] = "Kvaerno5",
+    rtol: Annotated[float, typer.Option(help="relative tolerance (scaled state)")] = 1e-6,
+    atol: Annotated[float, typer.Option(help="absolute tolerance (scaled state)")] = 1e-8,
+    resume: Annotated[bool, typer.Option(help="continue an interrupted run in --out")] = False,
+    progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+) -> None:
+    """Run-up 0 -> speed-max at ramp-rate: result file, figures and summary.json in --out."""
+    import time
+
+    import rotorjax as rj
+    from rotorjax.analysis.subsync import classify_subsynchronous
+    from rotorjax.analysis.summary import runup_summary
+
+    model = _turbocharger(preset, config)
+    profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
+    try:
+        settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
+    except ValueError as error:
+        raise typer.BadParameter(str(error), param_hint="--solver") from error
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "runup.h5"
+    if resume and not path.exists():
+        raise typer.BadParameter(f"nothing to resume: {path} does not exist", param_hint="--resume")
+    start = time.perf_counter()
+    result = rj.run_up(model, profile, settings=settings, t_end=t_end, progress=progress,
+                       out=None if resume else path, resume=path if resume else None)
+    subsync = classify_subsynchronous(result)
+    summary = runup_summary(result, subsync)
+    summary["wall_time_s"] = time.perf_counter() - start
+    summary["preset"] = None if config is not None else preset
+    rj.plot_runup(result, out / "runup.png")
+    subsync.plot(out / "subsynchronous.png")
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    typer.echo(f"status {summary['status']}: wrote {path}, runup.png, subsynchronous.png and "
+               f"summary.json to {out} ({summary['wall_time_s']:.0f} s)")
 
 
 @app.command()

@@ -76,3 +76,55 @@ def reference_rotor() -> Rotor:
         disks=(compressor, turbine),
         unbalances=(Unbalance(compressor, _UNBALANCE), Unbalance(turbine, _UNBALANCE)),
     )
+
+
+class PassengerCarFilms(NamedTuple):
+    """Film and ring parameters of the ``passenger_car`` floating ring bearings (SI)."""
+
+    inner_radius: float = 3.5e-3
+    inner_length: float = 4.5e-3
+    inner_clearance: float = 12e-6
+    inner_viscosity: float = 6e-3
+    outer_radius: float = 5.75e-3
+    outer_length: float = 5.5e-3
+    outer_clearance: float = 29e-6
+    outer_viscosity: float = 10e-3
+    ring_mass: float = 2.5e-3
+    ring_inertia: float = 5.7e-8
+
+
+PASSENGER_CAR_FILMS = PassengerCarFilms()
+PASSENGER_CAR_PROBES = {"compressor_nose": 0, "turbine_end": 26}
+
+
+def passenger_car_bearings(films: PassengerCarFilms = PASSENGER_CAR_FILMS):
+    """The two identical full-floating ring bearings at the journals of ``reference_rotor``."""
+    from rotorjax.model.films import Film
+    from rotorjax.model.floating_ring import FloatingRingBearing
+
+    inner = Film(radius=films.inner_radius, length=films.inner_length,
+                 clearance=films.inner_clearance, viscosity=films.inner_viscosity)
+    outer = Film(radius=films.outer_radius, length=films.outer_length,
+                 clearance=films.outer_clearance, viscosity=films.outer_viscosity)
+    nodes = (REFERENCE_ROTOR_NODES.compressor_bearing, REFERENCE_ROTOR_NODES.turbine_bearing)
+    return tuple(FloatingRingBearing(node=n, inner=inner, outer=outer, ring_mass=films.ring_mass,
+                                     ring_inertia=films.ring_inertia) for n in nodes)
+
+
+def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int = 8):
+    """The paper's small passenger-car turbocharger (TARGETS.md): rotor in two floating rings.
+
+    Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
+    Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set).
+    Probes: the compressor nose (the paper's compressor-side measurement point) and the
+    turbine end. Gravity 9.81 m/s^2 along -y.
+    """
+    from rotorjax.model.turbocharger import Turbocharger
+
+    return Turbocharger(
+        rotor=reference_rotor(),
+        bearings=passenger_car_bearings(films),
+        probe_nodes=tuple(PASSENGER_CAR_PROBES.values()),
+        probe_names=tuple(PASSENGER_CAR_PROBES),
+        n_modes=n_modes,
+    )

@@ -535,6 +535,8 @@ def waterfall(
     speed_hz = np.asarray(data["speed_hz"].values, dtype=float)
     if window_s is None:
         window_s = default_window_s(time_s, speed_hz)
+    # NumPy scalars would be traced by filter_jit; the window layout needs Python floats.
+    dt, window_s, overlap = float(dt), float(window_s), float(overlap)
     signal, label = _whirl_components(data, channel, selector)
     result = signal_waterfall(
         signal,

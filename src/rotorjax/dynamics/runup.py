@@ -55,9 +55,11 @@ def _status(result) -> str:
 
 def sample_grid(profile: AbstractSpeedProfile, t_end: float, settings: SolverSettings):
     """Equal segments over [0, t_end] and the number of output samples in each."""
-    probe_times = jnp.linspace(0.0, t_end, 257)
-    top_speed_hz = float(np.max(np.asarray(jax.vmap(profile.speed_hz)(probe_times))))
-    sample_rate = settings.samples_per_revolution * max(top_speed_hz, 1.0)
+    sample_rate = settings.sample_rate_hz
+    if sample_rate is None:
+        probe_times = jnp.linspace(0.0, t_end, 257)
+        top_speed_hz = float(np.max(np.asarray(jax.vmap(profile.speed_hz)(probe_times))))
+        sample_rate = settings.samples_per_revolution * max(top_speed_hz, 1.0)
     n_segments = max(1, math.ceil(t_end / settings.segment_duration - 1e-9))
     segment = t_end / n_segments
     n_per_segment = max(1, round(segment * sample_rate))

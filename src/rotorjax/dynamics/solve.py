@@ -28,7 +28,8 @@ class SolverSettings(eqx.Module):
     ``rtol``/``atol`` act on the scaled state (positions / clearance, see
     rotorjax.dynamics.state). ``segment_duration`` is the length of one compiled
     solve [s]; ``samples_per_revolution`` sets the output rate at the profile's top
-    speed (20 per revolution at 3500 Hz = 70 kHz).
+    speed (20 per revolution at 3500 Hz = 70 kHz) unless ``sample_rate_hz`` fixes the
+    output rate directly.
     """
 
     solver: str = eqx.field(static=True, default="Kvaerno5")
@@ -38,6 +39,7 @@ class SolverSettings(eqx.Module):
     max_steps_per_segment: int = eqx.field(static=True, default=400_000)
     segment_duration: float = eqx.field(static=True, default=0.1)
     samples_per_revolution: int = eqx.field(static=True, default=20)
+    sample_rate_hz: float | None = eqx.field(static=True, default=None)
     detect_contact: bool = eqx.field(static=True, default=True)
 
     def __check_init__(self):
