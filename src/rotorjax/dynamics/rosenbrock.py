@@ -1,0 +1,317 @@
+"""Stiffly accurate, L-stable Rosenbrock methods (RODAS4, Rodas5P) as diffrax solvers.
+
+A Rosenbrock method replaces the Newton iterations of an implicit Runge-Kutta step by
+linear solves with one matrix per step. Each step costs one dense Jacobian of the
+vector field (forward mode; the time derivative is one more column of the same pass),
+one LU factorisation of ``W = I / gamma - h J`` and, per stage, one evaluation of the
+vector field and one pair of triangular solves; there is no nonlinear iteration.
+
+Formulation (Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed.,
+1996, Sec. IV.7, the implementation without matrix-vector products; multiplied by h):
+
+    (I / gamma - h J) u_i = h f(t0 + alpha_i h, y0 + sum_j a_ij u_j)
+                            + sum_j c_ij u_j + gamma_i h^2 df/dt,
+    y1 = y0 + sum_i m_i u_i,     error estimate  sum_i e_i u_i,
+
+with ``J = df/dy`` and ``df/dt`` at (t0, y0). The transformed coefficients relate to
+those of the method ``(alpha_ij, gamma_ij, b_i)`` by ``a = alpha Gamma^-1``,
+``c = diag(1/gamma) - Gamma^-1``, ``m = b Gamma^-1``, with ``alpha_i = sum_j alpha_ij``
+and ``gamma_i = sum_j gamma_ij`` (tests/test_rosenbrock.py recovers the method and
+checks its order conditions, those of the embedded method and of the dense output).
+
+Both methods are stiffly accurate (``m`` is the last row of ``a`` plus the last stage),
+hence L-stable, and so is the embedded solution, which omits the last stage: the error
+estimate is the last increment. Dense output, with rows ``r_k = sum_i h_ki u_i``:
+
+    y(t0 + theta h) = (1 - theta) y0 + theta (y1 + (1 - theta) (r_1 + theta (r_2 + ...))).
+
+Coefficients:
+
+- RODAS4: Hairer & Wanner, Sec. VI.4 and their code rodas.f (coefficient set 1,
+  gamma = 0.25, order 4(3), dense output of order 3 from its function CONTRO), as
+  reproduced digit for digit in OrdinaryDiffEq.jl (``Rodas4Tableau``), KPP (``Rodas4``)
+  and OpenFOAM (``rodas34``).
+- Rodas5P: G. Steinebach, "Construction of Rosenbrock-Wanner method Rodas5P and
+  numerical benchmarks within the Julia Differential Equations package", BIT Numer.
+  Math. 63, 27 (2023); coefficients and the order-4 dense output as in OrdinaryDiffEq.jl
+  (``Rodas5PTableau``). Order 5(4), 8 stages, gamma = 0.2119...; built to keep its
+  order on Prothero-Robinson-type problems (stiff modes driven by a time-dependent
+  forcing), where RODAS4's order drops.
+"""
+
+import dataclasses
+from typing import ClassVar
+
+import diffrax as dfx
+import jax
+import jax.numpy as jnp
+import jax.scipy.linalg as jsl
+import jax.tree_util as jtu
+import numpy as np
+from jax.flatten_util import ravel_pytree
+
+
+@dataclasses.dataclass(frozen=True)
+class RosenbrockTableau:
+    """Coefficients of a Rosenbrock method in the transformed formulation (module doc).
+
+    ``a`` and ``c`` are strictly lower triangular (stages x stages); ``nodes`` are the
+    alpha_i, ``time_weights`` the gamma_i of the df/dt term, ``solution_weights`` m,
+    ``error_weights`` e, ``dense_weights`` the rows h_k of the dense output; ``order``
+    is that of the solution (the embedded one has ``order - 1``).
+    """
+
+    order: int
+    gamma: float
+    a: np.ndarray
+    c: np.ndarray
+    nodes: np.ndarray
+    time_weights: np.ndarray
+    solution_weights: np.ndarray
+    error_weights: np.ndarray
+    dense_weights: np.ndarray
+
+    def __post_init__(self):
+        stages = len(self.nodes)
+        for name in ("a", "c"):
+            matrix = getattr(self, name)
+            if matrix.shape != (stages, stages) or np.any(np.triu(matrix) != 0):
+                raise ValueError(f"RosenbrockTableau.{name} must be strictly lower triangular")
+        for name in ("time_weights", "solution_weights", "error_weights"):
+            if getattr(self, name).shape != (stages,):
+                raise ValueError(f"RosenbrockTableau.{name} must have one entry per stage")
+        if self.dense_weights.ndim != 2 or self.dense_weights.shape[1] != stages:
+            raise ValueError("RosenbrockTableau.dense_weights must have shape (rows, stages)")
+        if self.nodes[0] != 0:
+            raise ValueError("RosenbrockTableau.nodes must start at 0 (first stage at t0)")
+        if not self.gamma > 0:
+            raise ValueError("RosenbrockTableau.gamma must be positive")
+
+    @property
+    def stages(self):
+        return len(self.nodes)
+
+
+def _stiffly_accurate(order, gamma, a, c, nodes, time_weights, dense_weights, final_stages):
+    """Tableau whose last ``final_stages`` stages sit at t0 + h and each add the previous
+    increment (``a`` lists the rows up to the first of them), solution = last stage."""
+    stages = len(c) + 1
+    last_row = list(a[-1])
+    rows = list(a[:-1]) + [last_row + [1.0] * k for k in range(final_stages)]
+    a_matrix = np.zeros((stages, stages))
+    c_matrix = np.zeros((stages, stages))
+    for i in range(1, stages):
+        a_matrix[i, :i] = rows[i - 1]
+        c_matrix[i, :i] = c[i - 1]
+    padding = stages - len(nodes)
+    return RosenbrockTableau(
+        order=order,
+        gamma=gamma,
+        a=a_matrix,
+        c=c_matrix,
+        nodes=np.array(list(nodes) + [1.0] * padding),
+        time_weights=np.array(list(time_weights) + [0.0] * padding),
+        solution_weights=np.array(last_row + [1.0] * final_stages),
+        error_weights=np.eye(stages)[-1],
+        dense_weights=np.array([list(row) + [0.0] * (stages - len(row)) for row in dense_weights]),
+    )
+
+
+RODAS4_TABLEAU = _stiffly_accurate(
+    order=4,
+    gamma=0.25,
+    a=[
+        [1.544000000000000],
+        [0.9466785280815826, 0.2557011698983284],
+        [3.314825187068521, 2.896124015972201, 0.9986419139977817],
+        [1.221224509226641, 6.019134481288629, 12.53708332932087, -0.6878860361058950],
+    ],
+    c=[
+        [-5.668800000000000],
+        [-2.430093356833875, -0.2063599157091915],
+        [-0.1073529058151375, -9.594562251023355, -20.47028614809616],
+        [7.496443313967647, -10.24680431464352, -33.99990352819905, 11.70890893206160],
+        [8.083246795921522, -7.981132988064893, -31.52159432874371, 16.31930543123136,
+         -6.058818238834054],
+    ],
+    nodes=[0.0, 0.386, 0.21, 0.63],
+    time_weights=[0.25, -0.1043, 0.1035, -0.03620000000000023],
+    dense_weights=[
+        [10.12623508344586, -7.487995877610167, -34.80091861555747, -7.992771707568823,
+         1.025137723295662],
+        [-0.6762803392801253, 6.087714651680015, 16.43084320892478, 24.76722511418386,
+         -6.594389125716872],
+    ],
+    final_stages=2,
+)
+
+RODAS5P_TABLEAU = _stiffly_accurate(
+    order=5,
+    gamma=0.21193756319429014,
+    a=[
+        [3.0],
+        [2.849394379747939, 0.45842242204463923],
+        [-6.954028509809101, 2.489845061869568, -10.358996098473584],
+        [2.8029986275628964, 0.5072464736228206, -0.3988312541770524, -0.04721187230404641],
+        [-7.502846399306121, 2.561846144803919, -11.627539656261098, -0.18268767659942256,
+         0.030198172008377946],
+    ],
+    c=[
+        [-14.155112264123755],
+        [-17.97296035885952, -2.859693295451294],
+        [147.12150275711716, -1.41221402718213, 71.68940251302358],
+        [165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306],
+        [24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125,
+         -0.6610691825249471],
+        [30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783,
+         -19.097331116725623, -28.087943162872662],
+        [37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047,
+         -40.06618937091002, -54.66780262877968, -9.48861652309627],
+    ],
+    nodes=[0.0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716,
+           0.4288403609558664],
+    time_weights=[0.21193756319429014, -0.42387512638858027, -0.3384627126235924,
+                  1.8046452872882734, 2.325825639765069],
+    dense_weights=[
+        [25.948786856663858, -2.5579724845846235, 10.433815404888879, -2.3679251022685204,
+         0.524948541321073, 1.1241088310450404, 0.4272876194431874, -0.17202221070155493],
+        [-9.91568850695171, -0.9689944594115154, 3.0438037242978453, -24.495224566215796,
+         20.176138334709044, 15.98066361424651, -6.789040303419874, -6.710236069923372],
+        [11.419903575922262, 2.8879645146136994, 72.92137995996029, 80.12511834622643,
+         -52.072871366152654, -59.78993625266729, -0.15582684282751913, 4.883087185713722],
+    ],
+    final_stages=3,
+)
+
+
+def _rescale(t0, t, t1):
+    """(t - t0) / (t1 - t0), and 0 on a zero-length interval (as diffrax does)."""
+    empty = t0 == t1
+    return jnp.where(empty, 0.0, t - t0) / jnp.where(empty, 1.0, t1 - t0)
+
+
+class RosenbrockInterpolation(dfx.AbstractLocalInterpolation):
+    """Dense output of one Rosenbrock step over [t0, t1] (module doc); ``rows`` holds
+    the r_k, stacked along a leading axis of each leaf."""
+
+    t0: float
+    t1: float
+    y0: object
+    y1: object
+    rows: object
+
+    def evaluate(self, t0, t1=None, left=True):
+        del left
+        if t1 is not None:
+            return jtu.tree_map(jnp.subtract, self.evaluate(t1), self.evaluate(t0))
+        theta = _rescale(self.t0, t0, self.t1)
+
+        def _point(y0, y1, rows):
+            correction = rows[-1]
+            for row in rows[-2::-1]:
+                correction = row + theta * correction
+            return (1 - theta) * y0 + theta * (y1 + (1 - theta) * correction)
+
+        return jtu.tree_map(_point, self.y0, self.y1, self.rows)
+
+
+class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
+    """A Rosenbrock method given by its ``tableau`` (a class attribute), for ODETerms.
+
+    Use it like any diffrax ODE solver, e.g.
+    ``diffrax.diffeqsolve(diffrax.ODETerm(f), Rodas5P(), t0, t1, dt0, y0, args=args,
+    stepsize_controller=diffrax.PIDController(rtol=1e-6, atol=1e-9))``, with
+    ``SaveAt(ts=...)`` (dense output), events, ``jit``, ``vmap`` and forward- or
+    reverse-mode differentiation. The state may be any pytree of float arrays; it is
+    flattened for the dense Jacobian, which suits systems of up to a few hundred states.
+    The Jacobian must be exact (the order conditions assume it): it is taken by
+    ``jax.jacfwd`` of the vector field.
+    """
+
+    term_structure: ClassVar = dfx.ODETerm
+    interpolation_cls: ClassVar = RosenbrockInterpolation
+    tableau: ClassVar[RosenbrockTableau]
+
+    def order(self, terms):
+        del terms
+        return self.tableau.order
+
+    def error_order(self, terms):
+        # The embedded solution has order p - 1: the estimate is O(h^p).
+        del terms
+        return self.tableau.order
+
+    def init(self, terms, t0, t1, y0, args):
+        del terms, t0, t1, y0, args
+        return None
+
+    def func(self, terms, t0, y0, args):
+        return terms.vf(t0, y0, args)
+
+    def step(self, terms, t0, t1, y0, args, solver_state, made_jump):
+        del solver_state, made_jump
+        tableau = self.tableau
+        control = terms.contr(t0, t1)
+        dt = t1 - t0
+        y0_flat, unravel = ravel_pytree(y0)
+
+        def increment(t, y_flat):
+            """h f(t, y), flattened."""
+            return ravel_pytree(terms.vf_prod(t, unravel(y_flat), args, control))[0]
+
+        def increment_in_state_and_time(z):
+            # z = (y, s) at time t0 + s h: the last Jacobian column is h^2 df/dt.
+            value = increment(t0 + z[-1] * dt, z[:-1])
+            return value, value
+
+        z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
+        jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
+        h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
+        w = jnp.eye(y0_flat.size, dtype=h_jac.dtype) / tableau.gamma - h_jac
+        lu_and_pivots = jsl.lu_factor(w)
+
+        # Stage 1 uses f0 from the Jacobian pass; stages 2..s run in one scan (one copy
+        # of the vector field in the compiled step). Row i of `increments` holds u_i.
+        def solve_w(rhs):
+            return jsl.lu_solve(lu_and_pivots, rhs)
+
+        stages = tableau.stages
+        first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
+        increments = jnp.zeros((stages, y0_flat.size), y0_flat.dtype).at[0].set(first)
+
+        def stage(increments, coefficients):
+            index, a_row, c_row, node, time_weight = coefficients
+            y_stage = y0_flat + a_row @ increments
+            rhs = increment(t0 + node * dt, y_stage) + c_row @ increments
+            u = solve_w(rhs + time_weight * h2_dfdt)
+            return increments.at[index].set(u), None
+
+        dtype = y0_flat.dtype
+        coefficients = (
+            jnp.arange(1, stages),
+            jnp.asarray(tableau.a[1:], dtype),
+            jnp.asarray(tableau.c[1:], dtype),
+            jnp.asarray(tableau.nodes[1:], dtype),
+            jnp.asarray(tableau.time_weights[1:], dtype),
+        )
+        increments, _ = jax.lax.scan(stage, increments, coefficients)
+
+        y1 = unravel(y0_flat + jnp.asarray(tableau.solution_weights, dtype) @ increments)
+        y_error = unravel(jnp.asarray(tableau.error_weights, dtype) @ increments)
+        rows = jnp.asarray(tableau.dense_weights, dtype) @ increments
+        dense_info = dict(y0=y0, y1=y1, rows=jax.vmap(unravel)(rows))
+        return y1, y_error, dense_info, None, dfx.RESULTS.successful
+
+
+class Rodas4(AbstractRosenbrock):
+    """RODAS of Hairer & Wanner: order 4, embedded order 3, 6 stages, L-stable,
+    dense output of order 3 (see module doc)."""
+
+    tableau: ClassVar[RosenbrockTableau] = RODAS4_TABLEAU
+
+
+class Rodas5P(AbstractRosenbrock):
+    """Rodas5P of Steinebach (2023): order 5, embedded order 4, 8 stages, L-stable,
+    dense output of order 4 (see module doc)."""
+
+    tableau: ClassVar[RosenbrockTableau] = RODAS5P_TABLEAU

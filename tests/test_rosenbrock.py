@@ -1,0 +1,308 @@
+"""Rosenbrock solvers (rotorjax.dynamics.rosenbrock): coefficients, accuracy, diffrax API.
+
+The tableau tests recover the Rosenbrock method (alpha_ij, gamma_ij, b_i) from the
+transformed coefficients and check the order conditions of Hairer & Wanner, Solving
+ODEs II, Sec. IV.7, for every rooted tree (elementary weights of a Rosenbrock method:
+a single child enters through alpha + Gamma, several children through alpha).
+"""
+
+import math
+
+import diffrax as dfx
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.linalg import expm
+
+import rotorjax  # noqa: F401
+from rotorjax.dynamics.root_finder import ConvergingChord
+from rotorjax.dynamics.rosenbrock import (
+    RODAS4_TABLEAU,
+    RODAS5P_TABLEAU,
+    Rodas4,
+    Rodas5P,
+    RosenbrockTableau,
+)
+
+# ---------------------------------------------------------------- order conditions
+
+
+def _grow(tree):
+    """All rooted trees with one node more than ``tree`` (canonical: sorted children)."""
+    grown = {tuple(sorted(tree + ((),)))}
+    for i, child in enumerate(tree):
+        for bigger in _grow(child):
+            grown.add(tuple(sorted(tree[:i] + (bigger,) + tree[i + 1:])))
+    return grown
+
+
+def _trees(max_order):
+    trees = {1: {()}}
+    for n in range(2, max_order + 1):
+        trees[n] = set().union(*(_grow(t) for t in trees[n - 1]))
+    return trees
+
+
+def _tree_order(tree):
+    return 1 + sum(_tree_order(c) for c in tree)
+
+
+def _density(tree):
+    return _tree_order(tree) * math.prod(_density(c) for c in tree)
+
+
+def _method(tableau):
+    """(alpha, Gamma, b, b_embedded) of the Rosenbrock method behind ``tableau``."""
+    gamma_matrix = np.linalg.inv(np.eye(tableau.stages) / tableau.gamma - tableau.c)
+    alpha = tableau.a @ gamma_matrix
+    b = tableau.solution_weights @ gamma_matrix
+    b_embedded = (tableau.solution_weights - tableau.error_weights) @ gamma_matrix
+    return alpha, gamma_matrix, b, b_embedded
+
+
+def _stage_weights(tree, alpha, beta):
+    if not tree:
+        return np.ones(alpha.shape[0])
+    if len(tree) == 1:
+        return beta @ _stage_weights(tree[0], alpha, beta)
+    return np.prod([alpha @ _stage_weights(c, alpha, beta) for c in tree], axis=0)
+
+
+def _order_defects(weights, alpha, beta, max_order, theta=1.0):
+    """Largest |sum_i b_i Phi_i(t) - theta^|t| / gamma(t)| per order |t|."""
+    return {
+        n: max(abs(weights @ _stage_weights(t, alpha, beta) - theta**n / _density(t))
+               for t in trees)
+        for n, trees in _trees(max_order).items()
+    }
+
+
+def _dense_solution_weights(tableau, theta):
+    correction = np.zeros(tableau.stages)
+    for row in tableau.dense_weights[::-1]:
+        correction = row + theta * correction
+    return theta * tableau.solution_weights + theta * (1 - theta) * correction
+
+
+@pytest.mark.parametrize("tableau, dense_order", [(RODAS4_TABLEAU, 3), (RODAS5P_TABLEAU, 4)])
+def test_tableau_order_conditions_and_l_stability(tableau, dense_order):
+    p = tableau.order
+    alpha, gamma_matrix, b, b_embedded = _method(tableau)
+    beta = alpha + gamma_matrix
+    np.testing.assert_allclose(alpha.sum(axis=1), tableau.nodes, atol=1e-13)
+    np.testing.assert_allclose(gamma_matrix.sum(axis=1), tableau.time_weights, atol=1e-13)
+
+    solution = _order_defects(b, alpha, beta, p + 1)
+    assert max(solution[n] for n in range(1, p + 1)) < 1e-12
+    assert solution[p + 1] > 1e-3  # order exactly p
+    embedded = _order_defects(b_embedded, alpha, beta, p)
+    assert max(embedded[n] for n in range(1, p)) < 1e-12
+    assert embedded[p] > 1e-3  # order exactly p - 1: the estimate is O(h^p)
+    for theta in (0.2, 0.5, 0.9):
+        dense_weights = _dense_solution_weights(tableau, theta) @ gamma_matrix
+        dense = _order_defects(dense_weights, alpha, beta, dense_order + 1, theta)
+        assert max(dense[n] for n in range(1, dense_order + 1)) < 1e-12
+        assert dense[dense_order + 1] > 1e-5
+
+    # Stability function R(z) = 1 + z b^T (I - z beta)^-1 1 (HW IV.7): poles at 1/gamma
+    # > 0, |R| <= 1 on the imaginary axis (A-stable), R(inf) = 0 (L-stable), also for
+    # the embedded method.
+    ones = np.ones(tableau.stages)
+    for weights in (b, b_embedded):
+        assert abs(1 - weights @ np.linalg.solve(beta, ones)) < 1e-12
+        for omega in np.concatenate([-np.logspace(-3, 6, 400), np.logspace(-3, 6, 400)]):
+            z = 1j * omega
+            r = 1 + z * weights @ np.linalg.solve(np.eye(tableau.stages) - z * beta, ones)
+            assert abs(r) <= 1 + 1e-12
+
+
+def test_tableau_rejects_malformed_coefficients():
+    fields = {k: getattr(RODAS4_TABLEAU, k) for k in RODAS4_TABLEAU.__dataclass_fields__}
+    with pytest.raises(ValueError, match="RosenbrockTableau.a"):
+        RosenbrockTableau(**{**fields, "a": fields["a"] + np.eye(6)})
+    with pytest.raises(ValueError, match="RosenbrockTableau.time_weights"):
+        RosenbrockTableau(**{**fields, "time_weights": fields["time_weights"][:5]})
+
+
+# ---------------------------------------------------------- fixed-step convergence
+
+
+def _nonautonomous(t, y, args):
+    return jnp.stack([-2.0 * t * y[0] ** 2, jnp.cos(t) * y[1]])
+
+
+def _nonautonomous_exact(t):
+    return np.stack([1.0 / (1.0 + t**2), np.exp(np.sin(t))], axis=-1)
+
+
+@pytest.mark.parametrize("solver", [Rodas4(), Rodas5P()])
+def test_fixed_step_convergence_order_on_nonautonomous_problem(solver):
+    # y0' = -2 t y0^2, y1' = cos(t) y1: the df/dt term matters (without it the order
+    # drops). Dense output at the midpoints of ten steps after t = 1 converges at the
+    # same rate (its local error is O(h^p)).
+    @eqx.filter_jit
+    def solve(dt, ts):
+        saveat = dfx.SaveAt(ts=ts, t1=True)
+        return dfx.diffeqsolve(
+            dfx.ODETerm(_nonautonomous), solver, 0.0, 2.0, dt, jnp.array([1.0, 1.0]),
+            stepsize_controller=dfx.ConstantStepSize(), saveat=saveat, max_steps=200,
+        )
+
+    end_errors, dense_errors = [], []
+    for steps in (20, 40, 80):
+        dt = 2.0 / steps
+        ts = 1.0 + (np.arange(10) + 0.5) * dt
+        sol = solve(jnp.array(dt), jnp.asarray(ts))
+        end_errors.append(np.abs(np.asarray(sol.ys[-1]) - _nonautonomous_exact(2.0)).max())
+        dense_errors.append(np.abs(np.asarray(sol.ys[:-1]) - _nonautonomous_exact(ts)).max())
+    p = solver.order(None)
+    for errors in (end_errors, dense_errors):
+        rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        assert np.all((p - 0.7 < rates) & (rates < p + 1.0)), errors
+
+
+# ------------------------------------------------------------------ stiff problems
+
+
+def _van_der_pol(t, y, mu):
+    return jnp.array([y[1], mu * (1.0 - y[0] ** 2) * y[1] - y[0]])
+
+
+def test_stiff_van_der_pol_agrees_with_radau_and_kvaerno5():
+    mu, t_end = 1000.0, 3000.0
+    ts = np.linspace(100.0, t_end, 30)
+
+    @eqx.filter_jit
+    def solve(solver):
+        return dfx.diffeqsolve(
+            dfx.ODETerm(_van_der_pol), solver, 0.0, t_end, 1e-6, jnp.array([2.0, 0.0]),
+            args=mu, stepsize_controller=dfx.PIDController(rtol=1e-6, atol=1e-9),
+            saveat=dfx.SaveAt(ts=jnp.asarray(ts)), max_steps=20_000,
+        )
+
+    rodas = solve(Rodas5P())
+    kvaerno = solve(dfx.Kvaerno5(root_finder=ConvergingChord(rtol=1e-6, atol=1e-9)))
+    radau = solve_ivp(
+        lambda t, y: [y[1], mu * (1 - y[0] ** 2) * y[1] - y[0]], (0.0, t_end), [2.0, 0.0],
+        method="Radau", rtol=1e-8, atol=1e-11, t_eval=ts,
+        jac=lambda t, y: [[0.0, 1.0], [-2 * mu * y[0] * y[1] - 1, mu * (1 - y[0] ** 2)]],
+    )
+    assert radau.success
+    # The Rosenbrock solution is closer to the reference than Kvaerno5 at equal
+    # tolerances (Kvaerno5 differs by ~3e-4 relative in y1 = y').
+    np.testing.assert_allclose(np.asarray(rodas.ys), radau.y.T, rtol=1e-4)
+    np.testing.assert_allclose(np.asarray(rodas.ys), np.asarray(kvaerno.ys), rtol=1e-3)
+    assert int(rodas.stats["num_steps"]) < 3 * int(kvaerno.stats["num_steps"])
+
+
+# --------------------------------------------------------------- the diffrax API
+
+
+def test_subsaveat_fn_and_event_with_root_find():
+    # y' = -y: the event y0 = 0.5 lies at t = ln 2; SubSaveAt(fn) samples y0^2.
+    def decay(t, y, args):
+        return -y
+
+    ts = jnp.linspace(0.1, 0.6, 6)
+    saveat = dfx.SaveAt(subs=[
+        dfx.SubSaveAt(ts=ts, fn=lambda t, y, args: y[0] ** 2),
+        dfx.SubSaveAt(t1=True),
+    ])
+    event = dfx.Event(lambda t, y, args, **kw: y[0] - 0.5,
+                      root_finder=optx.Newton(rtol=1e-12, atol=1e-12))
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(decay), Rodas5P(), 0.0, 5.0, 0.05, jnp.array([1.0, 2.0]),
+        stepsize_controller=dfx.PIDController(rtol=1e-8, atol=1e-10), saveat=saveat,
+        event=event,
+    )
+    squares, (t_end, y_end) = sol.ys[0], (sol.ts[1][0], sol.ys[1][0])
+    assert sol.result == dfx.RESULTS.event_occurred
+    np.testing.assert_allclose(float(t_end), np.log(2.0), rtol=1e-7)
+    np.testing.assert_allclose(np.asarray(y_end), [0.5, 1.0], rtol=1e-7)
+    np.testing.assert_allclose(np.asarray(squares), np.exp(-2 * np.asarray(ts)), rtol=1e-7)
+
+
+class _ForcedLinear(eqx.Module):
+    """y' = A y + p'(t) - A p(t), so y(t) = expm(A t) (y0 - p(0)) + p(t), with a smooth,
+    time-dependent p; A = V diag(eigenvalues) V^-1 is non-normal."""
+
+    matrix: jnp.ndarray
+
+    @staticmethod
+    def particular(t, xp=jnp):
+        return xp.stack([xp.sin(3 * t), xp.cos(2 * t), t**2, xp.exp(-t)])
+
+    @staticmethod
+    def particular_rate(t):
+        return jnp.stack([3 * jnp.cos(3 * t), -2 * jnp.sin(2 * t), 2 * t, -jnp.exp(-t)])
+
+    def __call__(self, t, y, args):
+        return self.matrix @ (y - self.particular(t)) + self.particular_rate(t)
+
+
+_Y0 = np.array([1.0, -1.0, 0.5, 2.0])
+_BASIS = np.eye(4) + 0.3 * np.random.default_rng(0).standard_normal((4, 4))
+_TS = np.linspace(0.05, 1.0, 20)
+
+
+def _forced_linear_exact(eigenvalues, t):
+    matrix = _BASIS @ np.diag(eigenvalues) @ np.linalg.inv(_BASIS)
+    particular = _ForcedLinear.particular
+    return expm(matrix * t) @ (_Y0 - particular(0.0, np)) + particular(t, np)
+
+
+def _solve_forced_linear(eigenvalues):
+    basis = jnp.asarray(_BASIS)
+    matrix = basis @ jnp.diag(eigenvalues) @ jnp.linalg.inv(basis)
+    sol = dfx.diffeqsolve(
+        dfx.ODETerm(_ForcedLinear(matrix)), Rodas5P(), 0.0, 1.0, None, jnp.asarray(_Y0),
+        stepsize_controller=dfx.PIDController(rtol=1e-10, atol=1e-12),
+        saveat=dfx.SaveAt(ts=jnp.asarray(_TS)), max_steps=4000, adjoint=dfx.ForwardMode(),
+    )
+    return sol.ys, sol.stats["num_steps"]
+
+
+_DIRECTION = np.array([0.0, 0.0, 1.0, 0.0])  # d / d lambda_3 (the slow mode)
+_STEP = 1e-3
+
+
+@pytest.fixture(scope="module")
+def forced_linear_batch():
+    """One compiled solve: jit(vmap(jvp(diffeqsolve))) over a batch of eigenvalue sets,
+    three stiffnesses of the fastest mode and lambda_3 -/+ _STEP (finite differences)."""
+    base = np.array([-1e6, -2e3, -1.0, -0.5])
+    eigenvalues = np.stack([base, base, base, base - _STEP * _DIRECTION,
+                            base + _STEP * _DIRECTION])
+    eigenvalues[1:3, 0] = [-3e4, -500.0]
+
+    def solve_with_tangent(lam):
+        return jax.jvp(_solve_forced_linear, (lam,), (jnp.asarray(_DIRECTION),))
+
+    (ys, num_steps), (tangents, _) = jax.jit(jax.vmap(solve_with_tangent))(
+        jnp.asarray(eigenvalues))
+    return eigenvalues, np.asarray(ys), np.asarray(num_steps), np.asarray(tangents)
+
+
+def test_stiff_forced_linear_system_batched_matches_matrix_exponential(forced_linear_batch):
+    # vmap over the eigenvalues (parameters), jit, dense output at _TS; the
+    # time-dependent forcing checks the df/dt term on stiff modes.
+    eigenvalues, ys, num_steps, _ = forced_linear_batch
+    for lam, y in zip(eigenvalues, ys):
+        exact = np.stack([_forced_linear_exact(lam, t) for t in _TS])
+        np.testing.assert_allclose(y, exact, rtol=1e-8, atol=1e-10)
+    # Rodas5P keeps its order on stiff forced modes (Prothero-Robinson problems): ~380
+    # steps at rtol 1e-10; at rtol 1e-8, 150 steps (Kvaerno5: 272; RODAS4: ~1400).
+    assert int(num_steps.max()) < 600
+
+
+def test_forward_mode_derivative_matches_finite_differences(forced_linear_batch):
+    # jvp through diffeqsolve (ForwardMode) vs central differences of the batch. Each
+    # perturbed solve picks its own steps: difference noise ~ rtol / _STEP.
+    _, ys, _, tangents = forced_linear_batch
+    central = (ys[4] - ys[3]) / (2 * _STEP)
+    assert np.abs(tangents[0]).max() > 1e-2  # a derivative that can fail
+    np.testing.assert_allclose(tangents[0], central, rtol=1e-5, atol=1e-6)
