@@ -1,7 +1,10 @@
 import json
+from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
+import rotorjax
 from rotorjax.cli import app
 
 runner = CliRunner()
@@ -27,3 +30,33 @@ def test_unknown_preset_is_rejected(tmp_path):
     result = runner.invoke(app, ["modal", "--preset", "truck", "--out", str(tmp_path)])
     assert result.exit_code != 0
     assert "unknown preset" in result.output
+
+
+def test_run_up_command_writes_result_figures_and_summary(tmp_path):
+    out = tmp_path / "run"
+    example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
+    result = runner.invoke(app, ["run-up", "--config", str(example), "--out", str(out),
+                                 "--t-end", "0.02", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    required = {"rotorjax_version", "speed_hz_max", "wall_time_s", "n_steps", "status",
+                "sub1_onset_hz", "sub1_to_sub2_hz", "sub3_onset_hz", "sub2_freq_at_630hz",
+                "sub2_freq_at_2170hz", "max_eccentricity_inner", "max_eccentricity_outer",
+                "ring_speed_ratio_at_1000hz"}
+    assert required <= set(summary)
+    assert summary["status"] == "ok" and summary["n_steps"] > 0
+    assert summary["speed_hz_max"] == pytest.approx(7.0, rel=1e-6)  # 350 Hz/s for 0.02 s
+    assert summary["sub2_freq_at_2170hz"] is None  # the run never got there
+    assert 0.0 < summary["max_eccentricity_inner"] < 1.0
+    assert (out / "runup.png").stat().st_size > 10_000
+    assert (out / "subsynchronous.png").stat().st_size > 5_000
+    loaded = rotorjax.RunUpResult.load(out / "runup.h5")
+    assert loaded.status == "ok" and loaded.data.sizes["time"] > 10
+
+
+def test_run_up_command_rejects_bad_config(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[rotor]\nnodes = [0.0, 0.1]\n")
+    result = runner.invoke(app, ["run-up", "--config", str(bad), "--out", str(tmp_path)])
+    assert result.exit_code != 0
+    assert "missing key" in result.output
