@@ -74,3 +74,29 @@ from rotorjax.analysis.waterfall import whirl_signal as whirl_signal  # noqa: E4
 from rotorjax.plots.runup import plot_runup as plot_runup  # noqa: E402
 
 # --- housing (issue 5) ---
+from rotorjax.analysis.resonance import HousingResonances as HousingResonances  # noqa: E402
+from rotorjax.analysis.resonance import find_housing_resonances as find_housing_resonances  # noqa: E402
+from rotorjax.dynamics.housing_response import HousingResponse as HousingResponse  # noqa: E402
+from rotorjax.dynamics.housing_response import housing_response as housing_response  # noqa: E402
+from rotorjax.io.fe_import import FEModel as FEModel  # noqa: E402
+from rotorjax.io.fe_import import housing_from_fe as housing_from_fe  # noqa: E402
+from rotorjax.io.fe_import import read_fe_model as read_fe_model  # noqa: E402
+from rotorjax.io.fe_import import write_fe_model as write_fe_model  # noqa: E402
+from rotorjax.io.solid_housing import solid_housing_model as solid_housing_model  # noqa: E402
+from rotorjax.model.beam_frame import BeamFrame as BeamFrame  # noqa: E402
+from rotorjax.model.beam_frame import FrameSection as FrameSection  # noqa: E402
+from rotorjax.model.beam_frame import frame_matrices as frame_matrices  # noqa: E402
+from rotorjax.model.housing import Housing as Housing  # noqa: E402
+from rotorjax.model.housing import HousingGeometry as HousingGeometry  # noqa: E402
+from rotorjax.model.housing import HousingModeLabels as HousingModeLabels  # noqa: E402
+from rotorjax.model.housing import HousingModes as HousingModes  # noqa: E402
+from rotorjax.model.housing import ReducedHousing as ReducedHousing  # noqa: E402
+from rotorjax.model.housing import label_housing_modes as label_housing_modes  # noqa: E402
+from rotorjax.model.housing import reduce_housing as reduce_housing  # noqa: E402
+from rotorjax.model.housing_frame import HousingFrameParams as HousingFrameParams  # noqa: E402
+from rotorjax.model.housing_frame import build_housing_frame as build_housing_frame  # noqa: E402
+from rotorjax.model.housing_frame import passenger_car_housing as passenger_car_housing  # noqa: E402
+from rotorjax.model.housing_frame import tune_housing_frame as tune_housing_frame  # noqa: E402
+from rotorjax.reduction.sparse_craig_bampton import (  # noqa: E402
+    sparse_craig_bampton as sparse_craig_bampton,
+)
