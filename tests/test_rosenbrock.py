@@ -306,3 +306,11 @@ def test_forward_mode_derivative_matches_finite_differences(forced_linear_batch)
     central = (ys[4] - ys[3]) / (2 * _STEP)
     assert np.abs(tangents[0]).max() > 1e-2  # a derivative that can fail
     np.testing.assert_allclose(tangents[0], central, rtol=1e-5, atol=1e-6)
+
+
+def test_registered_in_solver_settings():
+    from rotorjax.dynamics.solve import SolverSettings
+
+    assert isinstance(SolverSettings(solver="Rodas5P").make_solver(), Rodas5P)
+    assert isinstance(SolverSettings(solver="Rodas4").make_solver(), Rodas4)
+    assert SolverSettings().solver == "Kvaerno5"  # the default is the lead's decision

@@ -11,6 +11,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from rotorjax.dynamics.root_finder import ConvergingChord
+from rotorjax.dynamics.rosenbrock import Rodas4, Rodas5P
 from rotorjax.model.floating_ring import check_contact
 
 IMPLICIT_SOLVERS = {
@@ -20,6 +21,10 @@ IMPLICIT_SOLVERS = {
     "ImplicitEuler": dfx.ImplicitEuler,
 }
 EXPLICIT_SOLVERS = {"Tsit5": dfx.Tsit5, "Dopri5": dfx.Dopri5, "Dopri8": dfx.Dopri8}
+# Linearly implicit (one Jacobian + one LU per step, no root finder): Rodas5P took 3.5-6x
+# less time per simulated second than Kvaerno5 on the run-up, at 10x smaller error.
+ROSENBROCK_SOLVERS = {"Rodas4": Rodas4, "Rodas5P": Rodas5P}
+_SOLVERS = IMPLICIT_SOLVERS | EXPLICIT_SOLVERS | ROSENBROCK_SOLVERS
 
 
 class SolverSettings(eqx.Module):
@@ -43,8 +48,8 @@ class SolverSettings(eqx.Module):
     detect_contact: bool = eqx.field(static=True, default=True)
 
     def __check_init__(self):
-        if self.solver not in IMPLICIT_SOLVERS | EXPLICIT_SOLVERS:
-            known = sorted(IMPLICIT_SOLVERS | EXPLICIT_SOLVERS)
+        if self.solver not in _SOLVERS:
+            known = sorted(_SOLVERS)
             raise ValueError(f"SolverSettings.solver must be one of {known}, got {self.solver!r}")
         for name in ("rtol", "atol", "segment_duration"):
             if getattr(self, name) <= 0:
@@ -56,7 +61,7 @@ class SolverSettings(eqx.Module):
         if self.solver in IMPLICIT_SOLVERS:
             root_finder = ConvergingChord(rtol=self.rtol, atol=self.atol)
             return IMPLICIT_SOLVERS[self.solver](root_finder=root_finder)
-        return EXPLICIT_SOLVERS[self.solver]()
+        return _SOLVERS[self.solver]()
 
     def as_dict(self):
         return {name: getattr(self, name) for name in self.__dataclass_fields__}
