@@ -19,18 +19,19 @@ those of the method ``(alpha_ij, gamma_ij, b_i)`` by ``a = alpha Gamma^-1``,
 and ``gamma_i = sum_j gamma_ij`` (tests/test_rosenbrock.py recovers the method and
 checks its order conditions, those of the embedded method and of the dense output).
 
-Both methods are stiffly accurate (``m`` is the last row of ``a`` plus the last stage),
-hence L-stable, and so is the embedded solution, which omits the last stage: the error
-estimate is the last increment. Dense output, with rows ``r_k = sum_i h_ki u_i``:
+Both methods are A-stable and stiffly accurate (``m`` is the last row of ``a`` plus the
+last stage, so R(inf) = 0), hence L-stable, and so is the embedded solution, which omits
+the last stage: the error estimate is the last increment.
+Dense output, with rows ``r_k = sum_i h_ki u_i``:
 
     y(t0 + theta h) = (1 - theta) y0 + theta (y1 + (1 - theta) (r_1 + theta (r_2 + ...))).
 
 Coefficients:
 
 - RODAS4: Hairer & Wanner, Sec. VI.4 and their code rodas.f (coefficient set 1,
-  gamma = 0.25, order 4(3), dense output of order 3 from its function CONTRO), as
-  reproduced digit for digit in OrdinaryDiffEq.jl (``Rodas4Tableau``), KPP (``Rodas4``)
-  and OpenFOAM (``rodas34``).
+  gamma = 0.25, order 4(3)), as reproduced digit for digit in OrdinaryDiffEq.jl
+  (``Rodas4Tableau``), KPP (``Rodas4``) and OpenFOAM (``rodas34``); the order-3 dense
+  output of rodas.f (function CONTRO) as in OrdinaryDiffEq.jl (``h21 .. h35``).
 - Rodas5P: G. Steinebach, "Construction of Rosenbrock-Wanner method Rodas5P and
   numerical benchmarks within the Julia Differential Equations package", BIT Numer.
   Math. 63, 27 (2023); coefficients and the order-4 dense output as in OrdinaryDiffEq.jl
