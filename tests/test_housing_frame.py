@@ -113,3 +113,11 @@ def test_tuning_recovers_the_stored_defaults():
 def test_bad_parameter_is_rejected():
     with pytest.raises(ValueError, match="neck_wall"):
         HousingFrameParams(neck_wall=-0.001)
+
+
+def test_mode_shape_figure(housing, modal, tmp_path):
+    fig = rj.plot_housing_modes(housing, modal, tmp_path / "fig2.png")
+    assert (tmp_path / "fig2.png").stat().st_size > 10_000
+    titles = [ax.get_title() for ax in fig.axes]
+    assert titles[:3] == ["Mode-in I: 371 Hz", "Mode-in II: 526 Hz", "Mode-out I: 917 Hz"]
+    assert len(titles) == 4

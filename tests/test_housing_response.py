@@ -139,3 +139,15 @@ def test_bad_input():
         housing_response(housing, np.zeros((3, 2, 2)), times=[0.0, 1e-4, 3e-4], clearance_outer=C_O)
     with pytest.raises(ValueError, match="initial"):
         housing_response(housing, np.zeros((10, 2, 2)), DT, clearance_outer=C_O, initial="warm")
+
+
+def test_response_figures(reduced, tmp_path):
+    t = np.arange(N_T) * DT
+    response = housing_response(reduced, synthetic_forces(t), DT, clearance_outer=C_O,
+                                speed_hz=300.0 + 4000.0 * t)
+    fig = response.plot(tmp_path / "fig4.png")
+    assert (tmp_path / "fig4.png").exists() and len(fig.axes) >= 4
+    fig = response.plot(tmp_path / "fig5.png", kind="probes", window_s=0.005)
+    assert (tmp_path / "fig5.png").exists()
+    with pytest.raises(ValueError, match="kind"):
+        response.plot(kind="rotor")

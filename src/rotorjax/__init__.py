@@ -49,6 +49,8 @@ from rotorjax.model.floating_ring import BearingForces as BearingForces  # noqa:
 from rotorjax.model.floating_ring import FloatingRingBearing as FloatingRingBearing  # noqa: E402
 
 # --- run-up engine, speed profiles, results (issue 4) ---
+from rotorjax.dynamics.rosenbrock import Rodas4 as Rodas4
+from rotorjax.dynamics.rosenbrock import Rodas5P as Rodas5P
 from rotorjax.dynamics.runup import RunUpError as RunUpError
 from rotorjax.dynamics.runup import run_up as run_up
 from rotorjax.dynamics.solve import SolverSettings as SolverSettings
@@ -97,6 +99,8 @@ from rotorjax.model.housing_frame import HousingFrameParams as HousingFrameParam
 from rotorjax.model.housing_frame import build_housing_frame as build_housing_frame  # noqa: E402
 from rotorjax.model.housing_frame import passenger_car_housing as passenger_car_housing  # noqa: E402
 from rotorjax.model.housing_frame import tune_housing_frame as tune_housing_frame  # noqa: E402
+from rotorjax.plots.housing import plot_housing_modes as plot_housing_modes  # noqa: E402
+from rotorjax.plots.housing import plot_housing_response as plot_housing_response  # noqa: E402
 from rotorjax.reduction.sparse_craig_bampton import (  # noqa: E402
     sparse_craig_bampton as sparse_craig_bampton,
 )

@@ -133,8 +133,7 @@ def find_housing_resonances(
     time_s = np.asarray(response.time, dtype=float)
     speed_hz = np.asarray(response.speed_hz, dtype=float)
     dt = sample_step(time_s)
-    if window_s is None:
-        window_s = default_window_s(time_s, speed_hz)
+    window_s = float(default_window_s(time_s, speed_hz) if window_s is None else window_s)
     b = response.bearing_names.index(bearing)
     signal = np.asarray(response.shell_disp_normalised)[:, b, "xy".index(axis)]
     result = signal_waterfall(signal + 0j, speed_hz, dt, window_s, start_time_s=time_s[0])
