@@ -38,7 +38,8 @@ def solid_housing_model(n_radial=2, n_around=16, n_axial=16, *, bore_radius=0.01
     rr, tt, zz = grid.p
     # rounded (and -0.0 made 0.0) so that the nodes at theta = 0 and 2 pi coincide exactly
     points = np.round(np.stack([rr * np.cos(tt), rr * np.sin(tt), zz]), 12) + 0.0
-    mesh = skfem.MeshTet(points, grid.t).remove_duplicate_nodes()
+    mesh = skfem.MeshTet(np.ascontiguousarray(points), np.ascontiguousarray(grid.t))
+    mesh = mesh.remove_duplicate_nodes()
     basis = skfem.Basis(mesh, skfem.ElementVector(skfem.ElementTetP1()))
     K = skfem.asm(linear_elasticity(*lame_parameters(youngs, poisson)), basis)
 
