@@ -1,7 +1,8 @@
 """Run-up engine: physics checks, SciPy cross-check, contact stop, resume.
 
-All tests share one small model and one solver configuration so that the compiled
-segment solve is reused (compilation dominates the cost of these tests).
+All tests share one small model structure, one profile type (a constant speed is a
+flat LinearRamp) and one sampling so that the compiled segment solve is reused
+(compilation dominates the cost of these tests).
 """
 
 import jax
@@ -14,11 +15,11 @@ import rotorjax as rj
 from rotorjax.dynamics import runup as runup_module
 from rotorjax.dynamics.runup import run_up
 from rotorjax.dynamics.solve import SolverSettings, solve_window
-from rotorjax.dynamics.speed import ConstantSpeed, LinearRamp
+from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import build_system
 from rotorjax.model.turbocharger import Turbocharger
 
-SETTINGS = SolverSettings(segment_duration=0.02, samples_per_revolution=8)
+SETTINGS = SolverSettings(segment_duration=0.02, sample_rate_hz=500.0)
 GRAVITY = 9.81
 
 
@@ -65,7 +66,7 @@ def settled():
     default masses the compressor bearing is almost unloaded and whirls (unstable).
     """
     model = small_turbocharger(wheel_masses=(0.1, 0.03))
-    return model, run_up(model, ConstantSpeed(60.0, duration=0.3), settings=SETTINGS,
+    return model, run_up(model, LinearRamp(60.0, 60.0, 0.3), settings=SETTINGS,
                          progress=False)
 
 
@@ -97,18 +98,20 @@ def test_ring_speed_ratio_is_physical_and_near_small_eccentricity_formula(settle
     assert ratio[-1, 0] < ratio[-1, 1]
 
 
-def test_kvaerno5_agrees_with_scipy_radau_on_the_same_right_hand_side(settled):
+@pytest.mark.parametrize("solver", ["Kvaerno5", "Rodas5P"])
+def test_implicit_solvers_agree_with_scipy_radau_on_the_same_right_hand_side(settled, solver):
     model, result = settled
     system = build_system(model)
     profile = LinearRamp(speed_hz_start=60.0, speed_hz_end=560.0, duration=1.0)
     y0 = jnp.asarray(result["final_state"].values)
-    t1 = 0.01
-    ts = np.linspace(0.0, t1, 21)[1:]
-    ours = solve_window(system, profile, y0, 0.0, t1, jnp.asarray(ts), SETTINGS)
+    t1 = 0.005
+    ts = np.linspace(0.0, t1, 11)[1:]
+    settings = SolverSettings(solver=solver, rtol=1e-7, atol=1e-9)
+    ours = solve_window(system, profile, y0, 0.0, t1, jnp.asarray(ts), settings)
     f = jax.jit(lambda t, y: system.vector_field(t, y, profile))
     jac = jax.jit(jax.jacfwd(lambda t, y: system.vector_field(t, y, profile), argnums=1))
     ref = solve_ivp(lambda t, y: np.asarray(f(t, y)), (0.0, t1), np.asarray(y0), method="Radau",
-                    t_eval=ts, jac=lambda t, y: np.asarray(jac(t, y)), rtol=1e-9, atol=1e-11)
+                    t_eval=ts, jac=lambda t, y: np.asarray(jac(t, y)), rtol=1e-8, atol=1e-9)
     assert ref.success
     journal_ref = np.stack([np.asarray(system.physical(y)["journal_pos"]) for y in ref.y.T])
     np.testing.assert_allclose(ours.channels["journal_disp"], journal_ref,

@@ -68,7 +68,9 @@ def run_up_command(
     ),
     ramp_rate: Annotated[float, typer.Option(min=1.0, help="run-up rate [Hz/s]")] = 350.0,
     t_end: Annotated[float | None, typer.Option(min=0.0, help="stop at this time [s]")] = None,
-    solver: Annotated[str, typer.Option(help="diffrax solver name")] = "Kvaerno5",
+    solver: Annotated[str, typer.Option(help="solver: Rodas5P, Rodas4, Kvaerno5, Tsit5, ...")] = (
+        "Rodas5P"
+    ),
     rtol: Annotated[float, typer.Option(help="relative tolerance (scaled state)")] = 1e-6,
     atol: Annotated[float, typer.Option(help="absolute tolerance (scaled state)")] = 1e-8,
     resume: Annotated[bool, typer.Option(help="continue an interrupted run in --out")] = False,

@@ -37,7 +37,7 @@ class SolverSettings(eqx.Module):
     output rate directly.
     """
 
-    solver: str = eqx.field(static=True, default="Kvaerno5")
+    solver: str = eqx.field(static=True, default="Rodas5P")
     rtol: float = eqx.field(static=True, default=1e-6)
     atol: float = eqx.field(static=True, default=1e-8)
     dtmin: float = eqx.field(static=True, default=1e-10)
