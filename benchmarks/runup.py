@@ -8,7 +8,7 @@ spinning at the centred ring speed ratio), with the same rtol/atol on the same s
 state, and prints wall time, steps, right-hand-side (RHS) evaluations and time per step:
 
 - ``rotorjax <solver>``: the run-up's own compiled window solve (``solve_window``,
-  Kvaerno5 and Tsit5 by default), compile time measured apart from the run;
+  Rodas5P, Kvaerno5 and Tsit5 by default), compile time measured apart from the run;
 - ``scipy LSODA/BDF + numpy``: ``RunUpSystem.vector_field`` rewritten with NumPy on the
   system's matrices, the film physics from ``short_bearing_force(..., xp=numpy)`` and
   ``film_torques``; Jacobians by SciPy's finite differences;
@@ -575,7 +575,7 @@ def parse_args(argv=None):
                    help="window end times [s], one per --t0 (instead of --duration)")
     p.add_argument("--quick", action="store_true",
                    help="start each window from the centred state instead of a run-up")
-    p.add_argument("--solvers", nargs="+", default=["Kvaerno5", "Tsit5"])
+    p.add_argument("--solvers", nargs="+", default=["Rodas5P", "Kvaerno5", "Tsit5"])
     p.add_argument("--rtol", type=float, default=SolverSettings().rtol)
     p.add_argument("--atol", type=float, default=SolverSettings().atol)
     p.add_argument("--runup-solver", default="Tsit5",
