@@ -74,13 +74,13 @@ def test_modal_recursion_equals_an_ode_solve(reduced):
 
 
 def test_static_start_and_rest_start(reduced):
-    t = np.arange(200) * DT
-    weight = np.broadcast_to(np.array([[0.0, -2.0], [0.0, -3.0]]), (200, 2, 2))
+    t = np.arange(N_T) * DT
+    weight = np.broadcast_to(np.array([[0.0, -2.0], [0.0, -3.0]]), (N_T, 2, 2))
     static = housing_response(reduced, weight, times=t, clearance_outer=C_O)
     sag = np.linalg.solve(np.asarray(reduced.K),
                           np.asarray(reduced.force_map).reshape(reduced.n_dof, -1) @ weight[0].ravel())
     expected = np.einsum("bar,r->ba", np.asarray(reduced.shell_map), sag)
-    np.testing.assert_allclose(np.asarray(static.shell_disp), np.broadcast_to(expected, (200, 2, 2)),
+    np.testing.assert_allclose(np.asarray(static.shell_disp), np.broadcast_to(expected, (N_T, 2, 2)),
                                rtol=1e-9, atol=1e-9 * np.abs(expected).max())
     rest = housing_response(reduced, weight, times=t, clearance_outer=C_O, initial="rest")
     assert np.allclose(np.asarray(rest.shell_disp[0]), 0.0)
@@ -118,9 +118,9 @@ def test_dataset_input_jit_and_grad(reduced):
     assert float(grad) == pytest.approx(float(fd), rel=1e-5)
     assert float(grad) < 0  # more damping, less response
     # linear in the forces
-    lin = jax.jacfwd(lambda a: housing_response(reduced, a * forces, DT, clearance_outer=C_O)
-                     .shell_disp[-1, 0, 0])(1.0)
-    assert float(lin) == pytest.approx(float(direct.shell_disp[-1, 0, 0]), rel=1e-9)
+    doubled = housing_response(reduced, 2.0 * forces, DT, clearance_outer=C_O)
+    np.testing.assert_allclose(doubled.shell_disp, 2.0 * direct.shell_disp, rtol=1e-12,
+                               atol=1e-15 * scale)
 
 
 def eqx_replace(reduced, zeta):
