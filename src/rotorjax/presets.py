@@ -111,14 +111,18 @@ def passenger_car_bearings(films: PassengerCarFilms = PASSENGER_CAR_FILMS):
                                      ring_inertia=films.ring_inertia) for n in nodes)
 
 
-def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int = 8):
+def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int = 8,
+                  housing: bool = False):
     """The paper's small passenger-car turbocharger (TARGETS.md): rotor in two floating rings.
 
     Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
     Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set).
     Probes: the compressor nose (the paper's compressor-side measurement point) and the
-    turbine end. Gravity 9.81 m/s^2 along -y.
+    turbine end. Gravity 9.81 m/s^2 along -y. ``housing=True`` attaches the reduced
+    ``passenger_car_housing`` (for ``run_up(..., coupling="coupled")``).
     """
+    from rotorjax.model.housing import reduce_housing
+    from rotorjax.model.housing_frame import passenger_car_housing
     from rotorjax.model.turbocharger import Turbocharger
 
     return Turbocharger(
@@ -127,4 +131,5 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
         probe_nodes=tuple(PASSENGER_CAR_PROBES.values()),
         probe_names=tuple(PASSENGER_CAR_PROBES),
         n_modes=n_modes,
+        housing=reduce_housing(passenger_car_housing()) if housing else None,
     )

@@ -8,6 +8,7 @@ last finished segment. Each segment starts with the controller's own initial ste
 size, so a resumed run takes exactly the same steps as an uninterrupted one.
 """
 
+import hashlib
 import json
 import math
 import time
@@ -31,11 +32,26 @@ class RunUpError(RuntimeError):
     """A run-up could not start or continue (e.g. a resume file from another model)."""
 
 
+MAX_LISTED_LEAF_SIZE = 64
+
+
+def _describe_leaf(leaf):
+    array = np.asarray(leaf)
+    if array.size <= MAX_LISTED_LEAF_SIZE:
+        return array.tolist()
+    digest = hashlib.sha256(np.ascontiguousarray(array, dtype=float).tobytes()).hexdigest()
+    return {"shape": list(array.shape), "sha256": digest}
+
+
 def describe_pytree(tree) -> dict:
-    """A JSON-able description of every float leaf of a model pytree, keyed by path."""
+    """A JSON-able description of every float leaf of a model pytree, keyed by path.
+
+    Small leaves are listed; large ones (e.g. a housing's reduction basis) by shape and
+    hash, so that a resume still recognises the model.
+    """
     leaves = jax.tree_util.tree_flatten_with_path(tree)[0]
     return {
-        jax.tree_util.keystr(path): np.asarray(leaf).tolist()
+        jax.tree_util.keystr(path): _describe_leaf(leaf)
         for path, leaf in leaves
         if isinstance(leaf, (jax.Array, np.ndarray, float, int))
     }
