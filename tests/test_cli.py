@@ -60,3 +60,27 @@ def test_run_up_command_rejects_bad_config(tmp_path):
     result = runner.invoke(app, ["run-up", "--config", str(bad), "--out", str(tmp_path)])
     assert result.exit_code != 0
     assert "missing key" in result.output
+
+
+def test_run_up_command_decoupled_adds_housing_response_and_resonance_table(tmp_path):
+    out = tmp_path / "dec"
+    result = runner.invoke(app, ["run-up", "--preset", "passenger-car", "--coupling", "decoupled",
+                                 "--out", str(out), "--t-end", "0.3", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["coupling"] == "decoupled"
+    assert isinstance(summary["housing_resonances"], list)
+    deformation = summary["max_shell_deformation_percent"]
+    assert set(deformation) == {"compressor", "turbine"}
+    # The shells carry the rotor weight: a small static deformation, far below C_o.
+    assert all(0.0 < v < 20.0 for v in deformation.values())
+    assert (out / "housing_shells.png").stat().st_size > 10_000
+    assert (out / "housing_probes.png").stat().st_size > 10_000
+
+
+def test_model_files_cannot_run_coupled_yet(tmp_path):
+    example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
+    result = runner.invoke(app, ["run-up", "--config", str(example), "--coupling", "coupled",
+                                 "--out", str(tmp_path)])
+    assert result.exit_code != 0
+    assert "no housing" in result.output

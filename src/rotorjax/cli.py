@@ -12,6 +12,7 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="rotorjax: differentiable nonlinear rotordynamics of turbochargers.")
 
 ROTOR_PRESETS = ("passenger-car",)
+COUPLINGS = ("rigid", "decoupled", "coupled")
 # Linear stand-in for the floating ring bearings in the modal command: the short-bearing
 # film stiffness mu |w| R L^3 / C^3 of the inner film (PHYSICS.md parameter set) is of
 # order 1e6 N/m at 1 kHz; the damping is kept light so that every mode stays
@@ -41,8 +42,11 @@ def _rotor_and_bearing_nodes(preset: str):
     return reference_rotor(), (nodes.compressor_bearing, nodes.turbine_bearing)
 
 
-def _turbocharger(preset: str, config: Path | None):
+def _turbocharger(preset: str, config: Path | None, with_housing: bool = False):
     if config is not None:
+        if with_housing:
+            raise typer.BadParameter("model files have no housing yet: use --preset for "
+                                     "--coupling decoupled/coupled", param_hint="--coupling")
         from rotorjax.io.config import ConfigError, load_model
 
         try:
@@ -52,7 +56,7 @@ def _turbocharger(preset: str, config: Path | None):
     from rotorjax.presets import passenger_car
 
     _check_preset(preset)
-    return passenger_car()
+    return passenger_car(housing=with_housing)
 
 
 @app.command("run-up")
@@ -63,6 +67,9 @@ def run_up_command(
     config: Annotated[Path | None, typer.Option(help="model TOML file (instead of --preset)",
                                                 exists=True, dir_okay=False)] = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results"),
+    coupling: Annotated[str, typer.Option(
+        help="rigid (rigid bearing shells), decoupled (their film forces then drive the "
+             "housing), coupled (rotor and housing in one ODE)")] = "rigid",
     speed_max: Annotated[float, typer.Option(min=1.0, help="top rotor speed of the ramp [Hz]")] = (
         3500.0
     ),
@@ -83,7 +90,9 @@ def run_up_command(
     from rotorjax.analysis.subsync import classify_subsynchronous
     from rotorjax.analysis.summary import runup_summary
 
-    model = _turbocharger(preset, config)
+    if coupling not in COUPLINGS:
+        raise typer.BadParameter(f"choose from {COUPLINGS}", param_hint="--coupling")
+    model = _turbocharger(preset, config, with_housing=coupling != "rigid")
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
     try:
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
@@ -95,9 +104,21 @@ def run_up_command(
         raise typer.BadParameter(f"nothing to resume: {path} does not exist", param_hint="--resume")
     start = time.perf_counter()
     result = rj.run_up(model, profile, settings=settings, t_end=t_end, progress=progress,
+                       coupling="coupled" if coupling == "coupled" else "rigid",
                        out=None if resume else path, resume=path if resume else None)
     subsync = classify_subsynchronous(result)
     summary = runup_summary(result, subsync)
+    summary["coupling"] = coupling
+    if coupling != "rigid":
+        from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
+        from rotorjax.model.housing_frame import passenger_car_housing
+
+        response, _, resonances = housing_analysis(
+            result, passenger_car_housing(), model.housing, subsync, coupling)
+        summary |= housing_summary(response, resonances)
+        response.plot(out / "housing_shells.png")
+        if response.probe_names:
+            response.plot(out / "housing_probes.png", kind="probes")
     summary["wall_time_s"] = time.perf_counter() - start
     summary["preset"] = None if config is not None else preset
     rj.plot_runup(result, out / "runup.png")
