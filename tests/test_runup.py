@@ -171,3 +171,25 @@ def test_resume_refuses_a_file_of_another_model(tmp_path):
     with pytest.raises(runup_module.RunUpError, match="model"):
         run_up(other, LinearRamp(), settings=SETTINGS, t_end=0.02, resume=tmp_path / "a.h5",
                progress=False)
+
+
+def test_vmap_over_unbalance_equals_separate_solves():
+    """One batched solve over two unbalance values (a parameter sweep) = two solves."""
+    profile = LinearRamp(60.0, 60.0, 0.3)
+    ts = jnp.linspace(0.002, 0.02, 10)
+
+    def solve(unbalance):
+        system = build_system(small_turbocharger(unbalance=unbalance, wheel_masses=(0.1, 0.03)))
+        return solve_window(system, profile, system.initial_state(), 0.0, 0.02, ts, SETTINGS)
+
+    unbalances = jnp.array([1e-7, 5e-7])
+    batched = jax.vmap(solve)(unbalances)
+    assert batched.channels["journal_disp"].shape == (2, 10, 2, 2)
+    for k in range(2):
+        single = solve(unbalances[k])
+        np.testing.assert_allclose(batched.channels["journal_disp"][k],
+                                   single.channels["journal_disp"], rtol=1e-5, atol=1e-11)
+    # A larger unbalance gives a larger synchronous orbit of the compressor nose.
+    nose = batched.channels["probe_disp"][:, 5:, 0, :]
+    spread = nose.max(axis=1) - nose.min(axis=1)
+    assert float(spread[1].max()) > float(spread[0].max())
