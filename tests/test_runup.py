@@ -193,3 +193,51 @@ def test_vmap_over_unbalance_equals_separate_solves():
     nose = batched.channels["probe_disp"][:, 5:, 0, :]
     spread = nose.max(axis=1) - nose.min(axis=1)
     assert float(spread[1].max()) > float(spread[0].max())
+
+
+def _window_series(system, profile, y0, t_end, segment=0.02):
+    """Chained 10-sample windows (the compiled solve of these tests), probe x, y per sample."""
+    times, probe, t0 = [], [], 0.0
+    while t0 < t_end - 1e-12:
+        ts = jnp.linspace(t0 + segment / 10, t0 + segment, 10)
+        sol = solve_window(system, profile, y0, t0, t0 + segment, ts, SETTINGS)
+        times.append(np.asarray(ts))
+        probe.append(np.asarray(sol.channels["probe_disp"][:, 0, :]))
+        y0, t0 = sol.y_end, t0 + segment
+    return np.concatenate(times), np.concatenate(probe)
+
+
+def test_small_unbalance_orbit_matches_the_linearised_unbalance_response(settled):
+    """Linear regime at 60 Hz: the synchronous orbit of the time solution equals the
+    steady harmonic response of the Jacobian-linearised system, (i W I - A)^-1 b."""
+    model, result = settled
+    speed_hz, unbalance = 60.0, 2e-7
+    omega = 2 * np.pi * speed_hz
+    profile = LinearRamp(speed_hz, speed_hz, 1.0)
+    balanced = build_system(model)
+    unbalanced = build_system(small_turbocharger(unbalance=unbalance, wheel_masses=(0.1, 0.03)))
+    y_eq = jnp.asarray(result["final_state"].values)
+
+    t, probe_unb = _window_series(unbalanced, profile, y_eq, 0.2)
+    _, probe_bal = _window_series(balanced, profile, y_eq, 0.2)
+    late = t > 0.1
+    signal = (probe_unb - probe_bal)[late]
+    # Least-squares synchronous component: x(t) = Re(X exp(i W t)) per axis.
+    basis = np.stack([np.cos(omega * t[late]), -np.sin(omega * t[late])], axis=1)
+    coeffs, *_ = np.linalg.lstsq(basis, signal, rcond=None)
+    measured = coeffs[0] + 1j * coeffs[1]
+
+    A = np.asarray(jax.jacfwd(lambda x: balanced.vector_field(0.0, x, profile))(y_eq))
+    forcing = np.asarray(unbalanced.vector_field(0.0, y_eq, LinearRamp(speed_hz, speed_hz, 1.0))
+                         - balanced.vector_field(0.0, y_eq, profile))
+    quarter = np.asarray(unbalanced.vector_field(0.25 / speed_hz, y_eq, profile)
+                         - balanced.vector_field(0.25 / speed_hz, y_eq, profile))
+    # b(t) = Re(B exp(i W t)): at t = 0, b = Re(B); a quarter period later, b = -Im(B).
+    B = forcing - 1j * quarter
+    X = np.linalg.solve(1j * omega * np.eye(len(A)) - A, B)
+    z = balanced.layout.split(jnp.asarray(X.real))["z_rotor"], balanced.layout.split(
+        jnp.asarray(X.imag))["z_rotor"]
+    probe_map = np.asarray(balanced.probe_map)[:2]
+    predicted = probe_map @ np.asarray(z[0]) + 1j * (probe_map @ np.asarray(z[1]))
+    assert np.abs(measured).max() > 1e-9  # a real orbit, not noise
+    np.testing.assert_allclose(measured, predicted, rtol=0.03, atol=0.03 * np.abs(predicted).max())
