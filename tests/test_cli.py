@@ -36,7 +36,7 @@ def test_run_up_command_writes_result_figures_and_summary(tmp_path):
     out = tmp_path / "run"
     example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
     result = runner.invoke(app, ["run-up", "--config", str(example), "--out", str(out),
-                                 "--t-end", "0.02", "--no-progress"])
+                                 "--t-end", "0.2", "--no-progress"])
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     required = {"rotorjax_version", "speed_hz_max", "wall_time_s", "n_steps", "status",
@@ -45,7 +45,7 @@ def test_run_up_command_writes_result_figures_and_summary(tmp_path):
                 "ring_speed_ratio_at_1000hz"}
     assert required <= set(summary)
     assert summary["status"] == "ok" and summary["n_steps"] > 0
-    assert summary["speed_hz_max"] == pytest.approx(7.0, rel=1e-6)  # 350 Hz/s for 0.02 s
+    assert summary["speed_hz_max"] == pytest.approx(70.0, rel=1e-6)  # 350 Hz/s for 0.2 s
     assert summary["sub2_freq_at_2170hz"] is None  # the run never got there
     assert 0.0 < summary["max_eccentricity_inner"] < 1.0
     assert (out / "runup.png").stat().st_size > 10_000

@@ -151,3 +151,23 @@ def test_response_figures(reduced, tmp_path):
     assert (tmp_path / "fig5.png").exists()
     with pytest.raises(ValueError, match="kind"):
         response.plot(kind="rotor")
+
+
+def test_hold_coefficients_match_scipy_expm_and_stay_finite_for_stiff_modes():
+    import scipy.linalg
+
+    from rotorjax.dynamics.housing_response import hold_coefficients
+
+    omega, zeta, dt = 2 * np.pi * 800.0, 0.02, 1e-3  # omega dt = 5
+    F = np.zeros((4, 4))
+    F[0, 1], F[1, 0], F[1, 1], F[1, 2], F[2, 3] = 1.0, -omega**2, -2 * zeta * omega, 1.0, 1.0
+    E = scipy.linalg.expm(F * dt)
+    phi, gamma0, gamma1 = hold_coefficients(omega, zeta, dt)
+    np.testing.assert_allclose(phi, E[:2, :2], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(gamma1, E[:2, 3] / dt, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(gamma0, E[:2, 2] - E[:2, 3] / dt, rtol=1e-9, atol=1e-15)
+    # A stiff mode sampled coarsely (omega dt = 66): finite, and its static gain is exact.
+    phi, gamma0, gamma1 = hold_coefficients(137_906.0, 0.02, 4.8e-4)
+    assert np.all(np.isfinite(np.asarray(phi))) and np.all(np.isfinite(np.asarray(gamma0)))
+    np.testing.assert_allclose(float(gamma0[0] + gamma1[0]),
+                               (1 - float(phi[0, 0])) / 137_906.0**2, rtol=1e-6)

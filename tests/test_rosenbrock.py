@@ -313,4 +313,4 @@ def test_registered_in_solver_settings():
 
     assert isinstance(SolverSettings(solver="Rodas5P").make_solver(), Rodas5P)
     assert isinstance(SolverSettings(solver="Rodas4").make_solver(), Rodas4)
-    assert SolverSettings().solver == "Kvaerno5"  # the default is the lead's decision
+    assert SolverSettings().solver == "Rodas5P"  # the default run-up solver

@@ -328,7 +328,8 @@ class WaterfallResult(eqx.Module):
 
         freq, amplitude = self._freq_slice(freq_range_hz, scale)
         speed = np.asarray(self.speed_hz)
-        top = float(amplitude.max()) or 1.0
+        top = float(np.nanmax(amplitude)) if amplitude.size else 0.0
+        top = top if np.isfinite(top) and top > 0 else 1.0  # an empty or all-zero map
 
         def draw(ax):
             mesh = ax.pcolormesh(

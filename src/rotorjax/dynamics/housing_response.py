@@ -45,13 +45,16 @@ def hold_coefficients(omega, damping_ratio, dt):
     with ``G_a = int_0^h e^(A tau) b dtau``, ``G_b = int_0^h e^(A (h - tau)) b tau dtau``,
     so ``Gamma_0 = G_a - G_b / h`` and ``Gamma_1 = G_b / h`` (Van Loan 1978).
     """
+    # Balanced by S = diag(w, 1, 1, 1) (E = S^-1 expm(S F S^-1 h) S): the entry w^2
+    # of F would otherwise make expm fail (NaN) for stiff modes with w h >~ 20.
     F = jnp.zeros((4, 4))
-    F = F.at[0, 1].set(1.0)
-    F = F.at[1, 0].set(-(omega**2))
+    F = F.at[0, 1].set(omega)
+    F = F.at[1, 0].set(-omega)
     F = F.at[1, 1].set(-2.0 * damping_ratio * omega)
     F = F.at[1, 2].set(1.0)
     F = F.at[2, 3].set(1.0)
-    E = jax.scipy.linalg.expm(F * dt)
+    S = jnp.stack([omega, 1.0, 1.0, 1.0])
+    E = jax.scipy.linalg.expm(F * dt) * S[None, :] / S[:, None]
     g_a, g_b = E[:2, 2], E[:2, 3]
     return E[:2, :2], g_a - g_b / dt, g_b / dt
 

@@ -194,7 +194,7 @@ class RunUpResult:
         return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
                                clearance_inner=clearance_inner,
                                clearance_outer=clearance_outer, attrs=attrs,
-                               final_state=None if checkpoint is None else checkpoint["state"])
+                               final_state=None if checkpoint is None else checkpoint.get("state"))
 
     def save(self, path):
         """Write a complete result file (same layout as a run-up writes)."""
