@@ -7,6 +7,7 @@ import pytest
 from test_runup import SETTINGS, small_turbocharger
 
 import rotorjax as rj
+from rotorjax.analysis.housing_summary import coupled_housing_response
 from rotorjax.model.housing import reduce_housing
 
 PROFILE = rj.LinearRamp(60.0, 60.0, 0.1)
@@ -33,6 +34,7 @@ def test_stiff_housing_reproduces_the_rigid_shell_run_up(housing):
                                atol=2e-3 * clearance)
     assert np.abs(coupled["shell_disp"].values).max() < 1e-3 * clearance
     assert np.abs(rigid["shell_disp"].values).max() == 0.0
+    assert rigid.data.sizes["housing_probe"] == 0
 
 
 def test_flexible_housing_deflects_quasi_statically_under_the_shell_forces(housing):
@@ -47,6 +49,17 @@ def test_flexible_housing_deflects_quasi_statically_under_the_shell_forces(housi
                                atol=0.02 * np.abs(expected).max())
     # The shell carries the weight of the rotor and rings: it sags (y < 0).
     assert np.all(end["shell_disp"].sel(axis="y").values < 0)
+    # The housing measurement points follow the same static compliance.
+    P = np.asarray(housing.probe_map).reshape(3 * len(housing.probe_names), -1)
+    expected_probe = P @ np.linalg.solve(np.asarray(housing.K), S.T) @ (
+        end["shell_force"].values.reshape(-1))
+    assert list(coupled["housing_probe"].values) == list(housing.probe_names)
+    np.testing.assert_allclose(end["housing_probe_disp"].values.reshape(-1), expected_probe,
+                               atol=0.02 * np.abs(expected_probe).max())
+    response = coupled_housing_response(coupled)
+    assert response.probe_names == housing.probe_names
+    np.testing.assert_array_equal(np.asarray(response.probe_disp),
+                                  coupled["housing_probe_disp"].values)
 
 
 def test_coupling_needs_a_housing():

@@ -7,7 +7,7 @@ from rotorjax.io.results import CHANNEL_DIMS, ResultWriter, RunUpResult, read_ch
 
 def _channels(n, n_probe=1, rng=None):
     rng = np.random.default_rng(0) if rng is None else rng
-    sizes = {"probe": n_probe, "bearing": 2, "axis": 2}
+    sizes = {"probe": n_probe, "bearing": 2, "axis": 2, "housing_probe": 0, "direction": 3}
     return {name: rng.normal(size=(n, *(sizes[d] for d in dims)))
             for name, dims in CHANNEL_DIMS.items()}
 
@@ -38,6 +38,33 @@ def test_segments_append_and_load_as_labelled_dataset(tmp_path):
     assert res["probe_disp"].dims == ("time", "probe", "axis")
     assert res.attr("model") == {"a": [1.0, 2.0]}
     assert int(read_checkpoint(path)["segment"]) == 1
+
+
+def test_housing_probe_channel_round_trip_and_old_files_without_it(tmp_path):
+    import h5py
+
+    path = tmp_path / "coupled.h5"
+    channels = _channels(4)
+    channels["housing_probe_disp"] = np.random.default_rng(2).normal(size=(4, 2, 3))
+    writer = ResultWriter(path, probes=["nose"], bearings=["compressor", "turbine"],
+                          clearance_inner=[12e-6, 12e-6], clearance_outer=[30e-6, 30e-6],
+                          attrs={"coupling": "coupled"}, housing_probes=["c_top", "t_top"])
+    writer.append(np.arange(4) * 1e-3, channels, {"state": np.zeros(2)})
+    writer.finish("ok")
+    loaded = RunUpResult.load(path)
+    assert list(loaded["housing_probe"].values) == ["c_top", "t_top"]
+    assert loaded["housing_probe_disp"].dims == ("time", "housing_probe", "direction")
+    np.testing.assert_array_equal(loaded["housing_probe_disp"].values,
+                                  channels["housing_probe_disp"])
+    loaded.save(tmp_path / "copy.h5")
+    np.testing.assert_array_equal(RunUpResult.load(tmp_path / "copy.h5")["housing_probe_disp"],
+                                  channels["housing_probe_disp"])
+    # A file written before the channel existed loads with no housing probes.
+    with h5py.File(path, "a") as f:
+        del f["samples/housing_probe_disp"]
+        del f.attrs["housing_probes"]
+    old = RunUpResult.load(path)
+    assert old["housing_probe_disp"].shape == (4, 0, 3)
 
 
 def test_save_load_round_trip_is_exact(tmp_path):

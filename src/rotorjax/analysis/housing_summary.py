@@ -18,20 +18,16 @@ from rotorjax.reduction.modal import modal_analysis
 
 
 def coupled_housing_response(result) -> HousingResponse:
-    """The bearing-shell motion recorded by a coupled run-up, as a HousingResponse.
-
-    The coupled run records the shells only, so the response has no probe points.
-    """
+    """The bearing-shell and housing-probe motion recorded by a coupled run-up."""
     data = as_dataset(result)
-    n = data.sizes["time"]
     return HousingResponse(
         time=jnp.asarray(data["time"].values),
         shell_disp=jnp.asarray(data["shell_disp"].values),
-        probe_disp=jnp.zeros((n, 0, 3)),
+        probe_disp=jnp.asarray(data["housing_probe_disp"].values),
         clearance_outer=jnp.asarray(data["clearance_outer"].values),
         speed_hz=jnp.asarray(data["speed_hz"].values),
         bearing_names=tuple(str(b) for b in data["bearing"].values),
-        probe_names=(),
+        probe_names=tuple(str(p) for p in data["housing_probe"].values),
     )
 
 

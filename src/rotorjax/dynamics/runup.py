@@ -126,6 +126,7 @@ def run_up(
     bearings = list(model.bearing_names)
     clearance_inner = [float(b.inner.clearance) for b in model.bearings]
     clearance_outer = [float(b.outer.clearance) for b in model.bearings]
+    housing_probes = list(model.housing.probe_names) if coupling == "coupled" else []
 
     start_segment, y0, stats = 0, system.initial_state(), {"num_steps": 0, "num_rejected": 0}
     path = Path(resume) if resume is not None else (Path(out) if out is not None else None)
@@ -148,7 +149,8 @@ def run_up(
         if path is not None:
             writer = ResultWriter(path, probes=probes, bearings=bearings,
                                   clearance_inner=clearance_inner,
-                                  clearance_outer=clearance_outer, attrs=attrs)
+                                  clearance_outer=clearance_outer, attrs=attrs,
+                                  housing_probes=housing_probes)
         first_channels = jax.tree_util.tree_map(
             lambda a: np.asarray(a)[None], system.channels(0.0, y0, profile))
         if writer is not None:
@@ -191,8 +193,8 @@ def run_up(
         result = RunUpResult.from_arrays(
             np.concatenate(pieces_t),
             {name: np.concatenate([p[name] for p in pieces]) for name in CHANNEL_DIMS},
-            probes=probes, bearings=bearings, clearance_inner=clearance_inner,
-            clearance_outer=clearance_outer, attrs={**attrs, "status": status,
+            probes=probes, bearings=bearings, housing_probes=housing_probes,
+            clearance_inner=clearance_inner, clearance_outer=clearance_outer, attrs={**attrs, "status": status,
                                                     "run_info": run_info,
                                                     "rotorjax_version": __version__},
             final_state=y0,

@@ -67,6 +67,7 @@ class RunUpSystem(eqx.Module):
     housing_dynamics: Float[Array, "nh k"] | None
     """dv_h/dt = housing_dynamics @ [z_h, v_h, F_shell] (coupled runs only)."""
     shell_map: Float[Array, "nb2 nh"] | None  # shell position [m] = shell_map @ z_h
+    housing_probe_map: Float[Array, "np3 nh"] | None  # housing probe position [m] (x, y, z)
 
     # -- state -> physical quantities ---------------------------------------------
     def physical(self, x):
@@ -148,7 +149,14 @@ class RunUpSystem(eqx.Module):
             "eccentricity_inner": forces.eccentricity_inner,
             "eccentricity_outer": forces.eccentricity_outer,
             "shell_force": forces.on_shell,
+            "housing_probe_disp": self.housing_probe_disp(x),
         }
+
+    def housing_probe_disp(self, x):
+        """``(n_housing_probe, 3)`` housing measurement-point displacements [m] (coupled)."""
+        if not self.layout.n_housing:
+            return jnp.zeros((0, 3))
+        return (self.housing_probe_map @ self.layout.split(x)["z_housing"]).reshape(-1, 3)
 
     def initial_state(self):
         """Everything centred and at rest."""
@@ -204,7 +212,7 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
     gravity_force = T.T @ (rotor.M @ gravity_field)
     rotor_constant = (M_inv @ gravity_force) / (scale * OMEGA_REF)
 
-    housing_dynamics = shell_map = None
+    housing_dynamics = shell_map = housing_probe_map = None
     n_h = 0
     if coupling == "coupled":
         housing = model.housing
@@ -216,6 +224,7 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         housing_dynamics, _ = _second_order_dynamics(
             housing.M, [housing.K], [housing.C], shell_rows.T, h_scale)
         shell_map = shell_rows * h_scale[None, :]
+        housing_probe_map = housing.probe_map.reshape(-1, n_h) * h_scale[None, :]
 
     return RunUpSystem(
         layout=StateLayout(n_rotor=T.shape[1], n_bearings=len(model.bearings), n_housing=n_h),
@@ -228,4 +237,5 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         gravity=jnp.asarray(model.gravity, dtype=float),
         housing_dynamics=housing_dynamics,
         shell_map=shell_map,
+        housing_probe_map=housing_probe_map,
     )

@@ -30,7 +30,9 @@ CHANNEL_DIMS = {
     "eccentricity_inner": ("bearing",),
     "eccentricity_outer": ("bearing",),
     "shell_force": ("bearing", "axis"),
+    "housing_probe_disp": ("housing_probe", "direction"),
 }
+DIRECTIONS = ["x", "y", "z"]
 
 
 class ResultWriter:
@@ -42,7 +44,8 @@ class ResultWriter:
     the model and solver description and the package version.
     """
 
-    def __init__(self, path, *, probes, bearings, clearance_inner, clearance_outer, attrs):
+    def __init__(self, path, *, probes, bearings, clearance_inner, clearance_outer, attrs,
+                 housing_probes=()):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_suffix(self.path.suffix + ".tmp")
@@ -51,12 +54,14 @@ class ResultWriter:
             f.attrs["rotorjax_version"] = __version__
             f.attrs["probes"] = json.dumps(list(probes))
             f.attrs["bearings"] = json.dumps(list(bearings))
+            f.attrs["housing_probes"] = json.dumps(list(housing_probes))
             f.attrs["status"] = "running"
             for key, value in attrs.items():
                 f.attrs[key] = value if isinstance(value, str) else json.dumps(value)
             f["clearance_inner"] = np.asarray(clearance_inner, dtype=float)
             f["clearance_outer"] = np.asarray(clearance_outer, dtype=float)
-            sizes = {"probe": len(probes), "bearing": len(bearings), "axis": 2}
+            sizes = {"probe": len(probes), "bearing": len(bearings), "axis": 2,
+                     "housing_probe": len(housing_probes), "direction": len(DIRECTIONS)}
             samples = f.create_group("samples")
             samples.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=True)
             for name, dims in CHANNEL_DIMS.items():
@@ -155,13 +160,18 @@ class RunUpResult:
 
     @classmethod
     def from_arrays(cls, time, channels, *, probes, bearings, clearance_inner, clearance_outer,
-                    attrs, final_state=None):
+                    attrs, final_state=None, housing_probes=()):
         """Build from sampled channels (``channels[name]`` with time first, see CHANNEL_DIMS).
 
+        ``housing_probes``: the housing measurement points recorded by a coupled run
+        (``housing_probe_disp``; none for rigid shells, and a missing channel is empty).
         Attributes that are not strings or numbers are stored as JSON strings.
         ``final_state`` (the scaled ODE state at the last sample) is kept as the
         variable ``final_state`` so that a later solve can start from it.
         """
+        channels = dict(channels)
+        channels.setdefault("housing_probe_disp",
+                            np.zeros((len(time), len(housing_probes), len(DIRECTIONS))))
         data_vars = {
             name: (("time", *dims), np.asarray(channels[name]))
             for name, dims in CHANNEL_DIMS.items()
@@ -171,7 +181,8 @@ class RunUpResult:
         if final_state is not None:
             data_vars["final_state"] = (("state",), np.asarray(final_state, dtype=float))
         coords = {"time": np.asarray(time), "probe": list(probes), "bearing": list(bearings),
-                  "axis": ["x", "y"]}
+                  "axis": ["x", "y"], "housing_probe": list(housing_probes),
+                  "direction": DIRECTIONS}
         flat_attrs = {k: v if isinstance(v, (str, int, float)) else json.dumps(v)
                       for k, v in attrs.items()}
         return cls(xr.Dataset(data_vars, coords=coords, attrs=flat_attrs))
@@ -186,12 +197,15 @@ class RunUpResult:
         with h5py.File(path, "r") as f:
             samples = f["samples"]
             time = np.asarray(samples["time"])
-            channels = {name: np.asarray(samples[name]) for name in CHANNEL_DIMS}
+            channels = {name: np.asarray(samples[name]) for name in CHANNEL_DIMS
+                        if name in samples}
             clearance_inner = np.asarray(f["clearance_inner"])
             clearance_outer = np.asarray(f["clearance_outer"])
         checkpoint = read_checkpoint(path)
         probes, bearings = attrs.pop("probes"), attrs.pop("bearings")
+        housing_probes = attrs.pop("housing_probes", [])
         return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
+                               housing_probes=housing_probes,
                                clearance_inner=clearance_inner,
                                clearance_outer=clearance_outer, attrs=attrs,
                                final_state=None if checkpoint is None else checkpoint.get("state"))
@@ -204,6 +218,7 @@ class RunUpResult:
             path,
             probes=[str(p) for p in d["probe"].values],
             bearings=[str(b) for b in d["bearing"].values],
+            housing_probes=[str(p) for p in d["housing_probe"].values],
             clearance_inner=d["clearance_inner"].values,
             clearance_outer=d["clearance_outer"].values,
             attrs=attrs,
