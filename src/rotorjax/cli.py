@@ -34,29 +34,39 @@ def _check_preset(preset: str) -> None:
                                  param_hint="--preset")
 
 
-def _rotor_and_bearing_nodes(preset: str):
-    from rotorjax.presets import REFERENCE_ROTOR_NODES, reference_rotor
+def _preset_housing():
+    """The preset's unreduced housing and its mass [kg]."""
+    from rotorjax.model.housing_frame import (
+        HousingFrameParams,
+        housing_frame_mass,
+        passenger_car_housing,
+    )
 
-    _check_preset(preset)
-    nodes = REFERENCE_ROTOR_NODES
-    return reference_rotor(), (nodes.compressor_bearing, nodes.turbine_bearing)
+    return passenger_car_housing(), float(housing_frame_mass(HousingFrameParams()))
 
 
 def _turbocharger(preset: str, config: Path | None, with_housing: bool = False):
-    if config is not None:
-        if with_housing:
-            raise typer.BadParameter("model files have no housing yet: use --preset for "
-                                     "--coupling decoupled/coupled", param_hint="--coupling")
-        from rotorjax.io.config import ConfigError, load_model
+    """``(model, housing, housing_mass_kg)`` of ``--config`` or ``--preset``
+    (``rotorjax.io.config.ModelFile``): ``housing`` unreduced (None without one),
+    ``model.housing`` its reduction. ``with_housing``: the preset gets its housing, and a
+    model file must have one (a model file keeps its housing either way)."""
+    from rotorjax.io.config import ConfigError, ModelFile, load_model_file
 
+    if config is not None:
         try:
-            return load_model(config)
+            loaded = load_model_file(config)
         except (ConfigError, OSError) as error:
             raise typer.BadParameter(str(error), param_hint="--config") from error
+        if with_housing and loaded.housing is None:
+            raise typer.BadParameter(f"{config} has no housing: add a [housing] table "
+                                     "(rotorjax.io.config) for --coupling decoupled/coupled",
+                                     param_hint="--coupling")
+        return loaded
     from rotorjax.presets import passenger_car
 
     _check_preset(preset)
-    return passenger_car(housing=with_housing)
+    return ModelFile(passenger_car(housing=with_housing),
+                     *(_preset_housing() if with_housing else (None, None)))
 
 
 @app.command("run-up")
@@ -92,7 +102,7 @@ def run_up_command(
 
     if coupling not in COUPLINGS:
         raise typer.BadParameter(f"choose from {COUPLINGS}", param_hint="--coupling")
-    model = _turbocharger(preset, config, with_housing=coupling != "rigid")
+    model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
     try:
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
@@ -111,10 +121,9 @@ def run_up_command(
     summary["coupling"] = coupling
     if coupling != "rigid":
         from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
-        from rotorjax.model.housing_frame import passenger_car_housing
 
         response, _, resonances = housing_analysis(
-            result, passenger_car_housing(), model.housing, subsync, coupling)
+            result, housing, model.housing, subsync, coupling)
         summary |= housing_summary(response, resonances)
         response.plot(out / "housing_shells.png")
         if response.probe_names:
@@ -128,19 +137,42 @@ def run_up_command(
                f"summary.json to {out} ({summary['wall_time_s']:.0f} s)")
 
 
+def _housing_modes(housing, mass_kg, path) -> dict:
+    """The housing's modes: their figure at ``path`` (paper Fig. 2) and modal.json entry.
+
+    Damped natural frequencies (``rotorjax.modal_analysis``), each mode labelled by
+    ``rotorjax.label_housing_modes`` (which section moves most, in or out of phase).
+    """
+    import rotorjax as rj
+
+    result = rj.modal_analysis(housing)
+    labels = rj.label_housing_modes(housing, result)
+    rj.plot_housing_modes(housing, result, path)
+    return {"mass_kg": mass_kg, "n_dof": housing.n_dof,
+            "damping_ratio": float(housing.damping_ratio),
+            "modes": labels.table(min(N_REPORTED_MODES, len(labels.name)))}
+
+
 @app.command()
 def modal(
-    preset: Annotated[str, typer.Option(help=f"rotor preset, one of {ROTOR_PRESETS}")] = (
+    preset: Annotated[str, typer.Option(help=f"model preset, one of {ROTOR_PRESETS}")] = (
         "passenger-car"
     ),
+    config: Annotated[Path | None, typer.Option(help="model TOML file (instead of --preset)",
+                                                exists=True, dir_okay=False)] = None,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("results"),
     n_speeds: Annotated[int, typer.Option(min=2, help="speeds in the Campbell diagram")] = 101,
     max_speed_hz: Annotated[float, typer.Option(min=1.0, help="top rotor speed [Hz]")] = 3500.0,
 ) -> None:
-    """Campbell diagram of the rotor on linear journal bearings: campbell.png, modal.json."""
+    """Campbell diagram of the rotor on linear journal bearings (campbell.png) and, where the
+    model has a housing, the housing's modes (housing_modes.png); both in modal.json."""
     import rotorjax as rj
 
-    rotor, bearing_nodes = _rotor_and_bearing_nodes(preset)
+    model, housing, housing_mass = _turbocharger(preset, config)
+    if config is None:  # the preset always has its housing; its modes need no reduction
+        housing, housing_mass = _preset_housing()
+    rotor = model.rotor
+    bearing_nodes = tuple(b.node for b in model.bearings)
     supports = [rj.LinearBearing(node=k, kxx=MODAL_BEARING_STIFFNESS, kyy=MODAL_BEARING_STIFFNESS,
                                  cxx=MODAL_BEARING_DAMPING, cyy=MODAL_BEARING_DAMPING)
                 for k in bearing_nodes]
@@ -153,7 +185,7 @@ def modal(
     critical, whirl, _ = result.critical_speeds()
     rows = [int(np.flatnonzero(speeds == s)[0]) for s in reported]
     summary = {
-        "preset": preset,
+        "preset": None if config is not None else preset,
         "rotor": {"n_nodes": rotor.n_nodes, "n_dof": rotor.n_dof, "mass_kg": float(rotor.mass)},
         "bearings": {"nodes": list(bearing_nodes), "stiffness_N_per_m": MODAL_BEARING_STIFFNESS,
                      "damping_N_s_per_m": MODAL_BEARING_DAMPING},
@@ -169,6 +201,13 @@ def modal(
         "critical_speeds_hz": critical.tolist(),
         "critical_whirl": ["forward" if w > 0 else "backward" for w in whirl],
     }
+    written = [out / "campbell.png"]
+    if housing is not None:
+        summary["housing"] = _housing_modes(housing, housing_mass, out / "housing_modes.png")
+        written.append(out / "housing_modes.png")
     (out / "modal.json").write_text(json.dumps(summary, indent=2))
-    typer.echo(f"wrote {out / 'campbell.png'} and {out / 'modal.json'}; critical speeds [Hz]: "
-               + ", ".join(f"{c:.0f}" for c in critical))
+    typer.echo(f"wrote {', '.join(map(str, written))} and {out / 'modal.json'}; critical "
+               "speeds [Hz]: " + ", ".join(f"{c:.0f}" for c in critical))
+    if housing is not None:
+        typer.echo("housing modes [Hz]: " + ", ".join(
+            f"{m['name']} {m['frequency_hz']:.0f}" for m in summary["housing"]["modes"]))

@@ -194,9 +194,9 @@ def run_up(
             np.concatenate(pieces_t),
             {name: np.concatenate([p[name] for p in pieces]) for name in CHANNEL_DIMS},
             probes=probes, bearings=bearings, housing_probes=housing_probes,
-            clearance_inner=clearance_inner, clearance_outer=clearance_outer, attrs={**attrs, "status": status,
-                                                    "run_info": run_info,
-                                                    "rotorjax_version": __version__},
+            clearance_inner=clearance_inner, clearance_outer=clearance_outer,
+            attrs={**attrs, "status": status, "run_info": run_info,
+                   "rotorjax_version": __version__},
             final_state=y0,
         )
     if message and progress:
