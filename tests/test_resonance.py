@@ -77,3 +77,29 @@ def test_needs_the_rotor_speed(response):
     no_speed = eqx.tree_at(lambda r: r.speed_hz, response, None, is_leaf=lambda x: x is None)
     with pytest.raises(ValueError, match="speed_hz"):
         find_housing_resonances(no_speed, MODES_HZ)
+
+
+def test_a_weak_line_resonance_under_a_dominant_whirl_is_found():
+    """1x x Mode-out I (0.01 C_o) while a stronger Sub 2 line (0.04 C_o) dominates."""
+    t = np.arange(int(FS * DURATION)) / FS
+    speed = TOP * t / DURATION
+    phase_1x = 2 * np.pi * 0.5 * TOP / DURATION * t**2
+    a_1x = 0.001 + resonance(speed, MODES_HZ[2], 0.01)
+    a_sub = 0.04 * (speed > 300)
+    z = C_O * (a_1x * np.exp(1j * phase_1x) + a_sub * np.exp(1j * SUB2_ORDER * phase_1x))
+    shell = np.stack([np.stack([z.real, z.imag], 1)] * 2, axis=1)
+    response = HousingResponse(
+        time=jnp.asarray(t), shell_disp=jnp.asarray(shell), probe_disp=jnp.zeros((t.size, 0, 3)),
+        clearance_outer=jnp.array([C_O, C_O]), speed_hz=jnp.asarray(speed),
+        bearing_names=("compressor", "turbine"), probe_names=(),
+    )
+    speeds = np.linspace(0, TOP, 50)
+    found = find_housing_resonances(response, MODES_HZ, mode_names=NAMES,
+                                    subsync_tracks={"Sub 2": (speeds, SUB2_ORDER * speeds)})
+    weak = [k for k, (o, m) in enumerate(zip(found.order, found.mode_name))
+            if (o, m) == ("1x", "Mode-out I")]
+    assert len(weak) == 1
+    np.testing.assert_allclose(found.speed_hz[weak[0]], MODES_HZ[2], rtol=0.02)
+    np.testing.assert_allclose(found.amplitude[weak[0]], 0.011, rtol=0.15)
+    # the flat Sub 2 line meets no mode: it is no resonance
+    assert "Sub 2" not in found.order

@@ -12,6 +12,13 @@ track it lies on (``subsync_tracks``: whirl frequency over rotor speed, e.g. fro
 ``rotorjax.classify_subsynchronous``), and assigned the nearest housing eigenfrequency.
 The shell deformation at a peak is the largest ``100 |(x, y)| / C_o`` of each shell
 inside the peak's STFT window.
+
+A weaker line can resonate while a stronger one dominates the spectrum (the paper's
+1x x Mode-out I at ~910 Hz, under the Sub 2 whirl): so the amplitude along each
+excitation line (1x and every sub-synchronous track) is tracked too, and its prominent
+maxima where the line lies within ``mode_tolerance`` of a housing eigenfrequency are
+resonances as well, unless the dominant-line search already found that (order, mode)
+there.
 """
 
 import equinox as eqx
@@ -19,10 +26,17 @@ import numpy as np
 import scipy.signal
 from jaxtyping import Array, Float
 
-from rotorjax.analysis.waterfall import default_window_s, sample_step, signal_waterfall
+from rotorjax.analysis.waterfall import (
+    DEFAULT_OVERLAP,
+    default_window_s,
+    sample_step,
+    signal_waterfall,
+)
 
 DEFAULT_MIN_PROMINENCE = 0.1  # of the largest dominant-line amplitude
 DEFAULT_ORDER_TOLERANCE = 0.04  # relative frequency mismatch to call a line 1x or Sub n
+DEFAULT_MODE_TOLERANCE = 0.05  # a tracked line resonates within this of an eigenfrequency
+DEFAULT_LINE_FLOOR = 0.02  # of the largest dominant-line amplitude: below, a line is noise
 SUBSYNC_NAMES = ("Sub 1", "Sub 2", "Sub 3")
 
 
@@ -100,6 +114,38 @@ def classify_order(frequency_hz, speed_hz, tracks, tolerance=DEFAULT_ORDER_TOLER
     return best
 
 
+def _line_frequency(name, window_speed, tracks):
+    """Frequency of the excitation line ``name`` ("1x" or a track) per window (NaN if absent)."""
+    if name == "1x":
+        return window_speed
+    speeds, whirl = tracks[name]
+    order = np.argsort(speeds)
+    return np.interp(window_speed, speeds[order], whirl[order], left=np.nan, right=np.nan)
+
+
+def _line_resonances(result, window_speed, tracks, modes_hz, floor, min_prominence,
+                     mode_tolerance):
+    """``(window, order, frequency_hz, amplitude)`` of the resonances along each line."""
+    df = float(result.freq_resolution_hz)
+    found = []
+    for name in ("1x", *tracks):
+        line = _line_frequency(name, window_speed, tracks)
+        valid = np.isfinite(line)
+        safe = np.where(valid, line, 0.0)
+        peak = result.peak(safe - 1.5 * df, safe + 1.5 * df)
+        amplitude = np.where(valid & np.asarray(peak.found), 2.0 * np.asarray(peak.amplitude),
+                             0.0)
+        if amplitude.max() <= floor:
+            continue
+        index, _ = scipy.signal.find_peaks(
+            amplitude, height=floor, prominence=min_prominence * amplitude.max())
+        for w in index:
+            f = float(np.asarray(peak.freq_hz)[w])
+            if np.min(np.abs(modes_hz - f) / modes_hz) < mode_tolerance:
+                found.append((int(w), name, f, float(amplitude[w])))
+    return found
+
+
 def find_housing_resonances(
     response,
     housing_frequencies_hz,
@@ -111,6 +157,8 @@ def find_housing_resonances(
     window_s=None,
     min_prominence=DEFAULT_MIN_PROMINENCE,
     order_tolerance=DEFAULT_ORDER_TOLERANCE,
+    mode_tolerance=DEFAULT_MODE_TOLERANCE,
+    line_floor=DEFAULT_LINE_FLOOR,
 ) -> HousingResonances:
     """Resonance peaks of a :class:`rotorjax.dynamics.housing_response.HousingResponse`.
 
@@ -119,7 +167,10 @@ def find_housing_resonances(
     ``subsync_tracks``: ``{"Sub 2": (speed_hz, whirl_freq_hz), ...}`` or a
     ``SubsyncResult``; ``bearing`` / ``axis``: the analysed shell channel;
     ``window_s``: STFT window (default ``1/sqrt(ramp rate)``); ``min_prominence``:
-    a peak must rise this fraction of the largest amplitude above its surroundings.
+    a peak must rise this fraction of the largest amplitude (of the dominant line, or
+    of the tracked line) above its surroundings; ``mode_tolerance`` / ``line_floor``:
+    a tracked line's peak counts within this relative distance of an eigenfrequency
+    and above this fraction of the largest dominant-line amplitude.
     Needs the rotor speed in the response. Plain numpy (concrete values).
     """
     if response.speed_hz is None:
@@ -152,15 +203,28 @@ def find_housing_resonances(
     per_window = np.stack([deformation[max(c - half, 0): c + half + 1].max(axis=0)
                            for c in centre])
     tracks = _tracks(subsync_tracks)
-    orders, mode_index, found_freq = [], [], np.asarray(peak.freq_hz)[index]
-    for w, f in zip(index, found_freq):
-        orders.append(classify_order(f, window_speed[w], tracks, order_tolerance))
-        mode_index.append(int(np.argmin(np.abs(modes_hz - f))))
+    peaks = []  # (window, order, frequency, amplitude, mode)
+    for w in index:
+        f = float(np.asarray(peak.freq_hz)[w])
+        peaks.append((int(w), classify_order(f, window_speed[w], tracks, order_tolerance), f,
+                      float(amplitude[w]), int(np.argmin(np.abs(modes_hz - f)))))
+    window_step = max(int(np.ceil(1.0 / (1.0 - DEFAULT_OVERLAP))), 1)
+    for w, order, f, a in _line_resonances(result, window_speed, tracks, modes_hz,
+                                           line_floor * amplitude.max(), min_prominence,
+                                           mode_tolerance):
+        mode = int(np.argmin(np.abs(modes_hz - f)))
+        if not any(o == order and m == mode and abs(v - w) <= window_step
+                   for v, o, _, _, m in peaks):
+            peaks.append((w, order, f, a, mode))
+    peaks.sort()
+    index = np.array([p[0] for p in peaks], dtype=int)
+    orders = [p[1] for p in peaks]
+    mode_index = [p[4] for p in peaks]
     return HousingResonances(
         speed_hz=window_speed[index],
         time_s=np.asarray(result.time_s)[index],
-        amplitude=amplitude[index],
-        frequency_hz=found_freq,
+        amplitude=np.array([p[3] for p in peaks]),
+        frequency_hz=np.array([p[2] for p in peaks]),
         mode_frequency_hz=modes_hz[mode_index],
         shell_deformation_percent=per_window[index],
         background_percent=np.median(per_window, axis=0),
