@@ -9,7 +9,10 @@
    written to ``.npz``, read back and reduced once (``rj.housing_from_fe``: validation
    with two sparse LDL^T-type factorisations, the saddle-point factorisation, ARPACK
    shift-invert for the fixed-interface modes below the cut-off).
-3. The coupled vs rigid run-up time belongs to the coupled run-up (not here).
+3. ``coupled vs rigid``: the same run-up window of the passenger-car preset (constant
+   2170 Hz, the Sub 2 x Mode-out I speed, 0.05 s from the centred state) solved with
+   rigid shells and with the housing modes in the ODE (``solve_window``, Rodas5P):
+   compile time, run time, steps and time per step.
 
 Peak memory is the process's maximum resident set size after each step (Linux
 ``ru_maxrss``), so it only grows. Run once: ``python benchmarks/housing.py``.
@@ -24,8 +27,11 @@ import jax
 import numpy as np
 
 import rotorjax as rj
+from rotorjax.dynamics.solve import SolverSettings, solve_window
+from rotorjax.presets import passenger_car
 
 TOP_SPEED_HZ, DURATION_S, SAMPLES_PER_REV = 3500.0, 10.0, 20
+WINDOW_SPEED_HZ, WINDOW_S, WINDOW_SAMPLES = 2170.0, 0.05, 2170
 C_O = 30e-6
 FE_LAYERS = (4, 48, 87)  # about 50k DOF
 FE_CUTOFF_HZ = 3 * 3500.0 * 4
@@ -86,6 +92,30 @@ def sparse_reduction():
             "reduce_s": reduce_s, "coordinates": housing.n_dof}
 
 
+def coupled_vs_rigid():
+    model = passenger_car(housing=True)
+    profile = rj.ConstantSpeed(WINDOW_SPEED_HZ, duration=WINDOW_S)
+    ts = np.linspace(WINDOW_S / WINDOW_SAMPLES, WINDOW_S, WINDOW_SAMPLES)
+    settings = SolverSettings()
+    rows = {}
+    for coupling in ("rigid", "coupled"):
+        system = rj.build_system(model, coupling)
+        y0 = system.initial_state()
+        start = time.perf_counter()
+        jax.block_until_ready(solve_window(system, profile, y0, 0.0, 1e-6, ts * 2e-5,
+                                           settings).y_end)
+        compile_s = time.perf_counter() - start
+        start = time.perf_counter()
+        sol = solve_window(system, profile, y0, 0.0, WINDOW_S, ts, settings)
+        jax.block_until_ready(sol.y_end)
+        run_s = time.perf_counter() - start
+        steps = int(sol.num_steps)
+        rows[coupling] = {"states": y0.size, "compile_s": compile_s, "run_s": run_s,
+                          "steps": steps, "us_per_step": 1e6 * run_s / max(steps, 1),
+                          "status": str(sol.result)}
+    return rows
+
+
 def main():
     print(f"JAX {jax.__version__} on {jax.devices()[0].platform}")
     rows = []
@@ -99,6 +129,11 @@ def main():
                  f"coordinates", f"mesh {result['build_s']:.1f} s, read+validate "
                  f"{result['read_and_validate_s']:.1f} s, reduce {result['reduce_s']:.1f} s",
                  peak_memory_mb()))
+    for coupling, row in coupled_vs_rigid().items():
+        rows.append((f"{coupling} run-up window", f"{row['states']} states, "
+                     f"{WINDOW_S * 1e3:.0f} ms at {WINDOW_SPEED_HZ:.0f} Hz",
+                     f"compile {row['compile_s']:.1f} s, run {row['run_s']:.1f} s, "
+                     f"{row['steps']} steps, {row['us_per_step']:.0f} us/step", peak_memory_mb()))
     print("\n| step | size | time | peak memory [MB] |\n| --- | --- | --- | --- |")
     for name, size, timing, memory in rows:
         print(f"| {name} | {size} | {timing} | {memory:.0f} |")
