@@ -1,6 +1,7 @@
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -84,3 +85,59 @@ def test_model_files_cannot_run_coupled_yet(tmp_path):
                                  "--out", str(tmp_path)])
     assert result.exit_code != 0
     assert "no housing" in result.output
+
+
+HOUSING_EXAMPLE = Path(__file__).parents[1] / "examples" / "turbocharger_housing.toml"
+
+
+def test_modal_command_writes_the_housing_modes_of_the_preset(tmp_path):
+    out = tmp_path / "modal"
+    result = runner.invoke(app, ["modal", "--preset", "passenger-car", "--out", str(out),
+                                 "--n-speeds", "2", "--max-speed-hz", "500"])
+    assert result.exit_code == 0, result.output
+    assert (out / "housing_modes.png").stat().st_size > 20_000
+    housing = json.loads((out / "modal.json").read_text())["housing"]
+    modes = {m["name"]: m for m in housing["modes"]}
+    assert {"Mode-in I", "Mode-in II", "Mode-out I"} <= set(modes)
+    frequencies = [m["frequency_hz"] for m in housing["modes"]]
+    assert frequencies == sorted(frequencies) and len(frequencies) == 8
+    # the tuned frequencies of passenger_car_housing (paper Sec. 2.2), 2 % damping
+    assert modes["Mode-in I"]["frequency_hz"] == pytest.approx(371.0, abs=1.0)
+    assert modes["Mode-in II"]["frequency_hz"] == pytest.approx(526.0, abs=1.0)
+    assert modes["Mode-out I"]["frequency_hz"] == pytest.approx(917.0, abs=1.0)
+    assert modes["Mode-in I"]["phase"] == "in" and modes["Mode-out I"]["phase"] == "out"
+    assert modes["Mode-in I"]["moving_most"] == "compressor"
+    assert 4.0 < housing["mass_kg"] < 6.0 and housing["damping_ratio"] == pytest.approx(0.02)
+    assert "Mode-in I 371" in result.output
+
+
+def test_modal_command_reads_the_rotor_from_a_model_file(tmp_path):
+    example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
+    args = ["--n-speeds", "3", "--max-speed-hz", "1000"]
+    from_file = runner.invoke(app, ["modal", "--config", str(example), "--out",
+                                    str(tmp_path / "file"), *args])
+    assert from_file.exit_code == 0, from_file.output
+    summary = json.loads((tmp_path / "file" / "modal.json").read_text())
+    assert summary["preset"] is None and "housing" not in summary  # the file has none
+    assert not (tmp_path / "file" / "housing_modes.png").exists()
+    assert summary["bearings"]["nodes"] == [10, 16]
+    # the same rotor as the preset's, so the same modes
+    preset = rotorjax.campbell(rotorjax.reference_rotor(), [0.0, 1000.0], [
+        rotorjax.LinearBearing(node=k, kxx=1e6, kyy=1e6, cxx=30.0, cyy=30.0) for k in (10, 16)])
+    for row, expected in zip(summary["modes"], preset.frequencies_hz, strict=True):
+        assert row["frequencies_hz"] == pytest.approx(np.asarray(expected[:8]), rel=1e-5)
+
+
+def test_run_up_command_decoupled_from_a_model_file_with_a_housing(tmp_path):
+    out = tmp_path / "dec"
+    result = runner.invoke(app, ["run-up", "--config", str(HOUSING_EXAMPLE), "--coupling",
+                                 "decoupled", "--out", str(out), "--t-end", "0.2",
+                                 "--no-progress"])
+    assert result.exit_code == 0, result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["coupling"] == "decoupled" and summary["preset"] is None
+    assert summary["speed_hz_max"] == pytest.approx(70.0, rel=1e-6)  # 350 Hz/s for 0.2 s
+    deformation = summary["max_shell_deformation_percent"]
+    assert set(deformation) == {"compressor", "turbine"}
+    assert all(0.0 < v < 20.0 for v in deformation.values())
+    assert (out / "housing_shells.png").stat().st_size > 10_000

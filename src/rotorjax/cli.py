@@ -58,9 +58,9 @@ def _turbocharger(preset: str, config: Path | None, with_housing: bool = False):
         except (ConfigError, OSError) as error:
             raise typer.BadParameter(str(error), param_hint="--config") from error
         if with_housing and loaded.housing is None:
-            raise typer.BadParameter(f"{config} has no housing: add a [housing] table "
-                                     "(rotorjax.io.config) for --coupling decoupled/coupled",
-                                     param_hint="--coupling")
+            raise typer.BadParameter(f"no housing in {config.name}: add a [housing] table "
+                                     "(see rotorjax.io.config) for --coupling decoupled or "
+                                     "coupled", param_hint="--coupling")
         return loaded
     from rotorjax.presets import passenger_car
 
