@@ -141,3 +141,31 @@ def test_run_up_command_decoupled_from_a_model_file_with_a_housing(tmp_path):
     assert set(deformation) == {"compressor", "turbine"}
     assert all(0.0 < v < 20.0 for v in deformation.values())
     assert (out / "housing_shells.png").stat().st_size > 10_000
+
+
+def test_run_up_command_coupled_records_the_housing_and_compares_with_decoupled(tmp_path):
+    out = tmp_path / "coupled"
+    result = runner.invoke(app, ["run-up", "--preset", "passenger-car", "--coupling", "coupled",
+                                 "--out", str(out), "--t-end", "0.2", "--no-progress"])
+    assert result.exit_code == 0, result.output
+    coupled = json.loads((out / "summary.json").read_text())
+    assert coupled["coupling"] == "coupled"
+    assert (out / "housing_probes.png").stat().st_size > 10_000  # Fig. 8 from the coupled run
+    assert all(0.0 < v < 20.0 for v in coupled["max_shell_deformation_percent"].values())
+
+    peak = {"speed_hz": 630.0, "time_s": 1.8, "order": "Sub 2", "mode": "Mode-in I",
+            "frequency_hz": 371.0, "mode_frequency_hz": 371.0, "amplitude_C_o": 0.1,
+            "shell_deformation_percent": {"compressor": 10.0, "turbine": 5.0}}
+    decoupled = dict(coupled, coupling="decoupled", housing_resonances=[peak])
+    (tmp_path / "dec.json").write_text(json.dumps(decoupled))
+    result = runner.invoke(app, ["compare", str(tmp_path / "dec.json"), str(out),
+                                 "--out", str(tmp_path / "cmp")])
+    assert result.exit_code == 0, result.output
+    assert "| Sub 2 x Mode-in I | 630 | - |" in result.output
+    comparison = json.loads((tmp_path / "cmp" / "comparison.json").read_text())
+    assert (comparison["rotor"]["max_eccentricity_inner"]["coupled"]
+            == coupled["max_eccentricity_inner"])
+    assert (tmp_path / "cmp" / "comparison.md").read_text() in result.output
+
+    result = runner.invoke(app, ["compare", str(tmp_path / "nowhere"), str(out)])
+    assert result.exit_code != 0 and "no summary.json" in result.output

@@ -211,3 +211,33 @@ def modal(
     if housing is not None:
         typer.echo("housing modes [Hz]: " + ", ".join(
             f"{m['name']} {m['frequency_hz']:.0f}" for m in summary["housing"]["modes"]))
+
+
+@app.command()
+def compare(
+    decoupled: Annotated[Path, typer.Argument(
+        help="output folder (or summary.json) of a --coupling decoupled run-up")],
+    coupled: Annotated[Path, typer.Argument(
+        help="output folder (or summary.json) of a --coupling coupled run-up")],
+    out: Annotated[Path | None, typer.Option(
+        help="write comparison.json and comparison.md into this folder")] = None,
+) -> None:
+    """Decoupled vs coupled: housing resonance peaks and rotor numbers side by side."""
+    from rotorjax.analysis.coupling_comparison import compare_couplings, comparison_markdown
+
+    summaries = []
+    for name, path in (("DECOUPLED", decoupled), ("COUPLED", coupled)):
+        file = path / "summary.json" if path.is_dir() else path
+        if not file.is_file():
+            raise typer.BadParameter(f"no summary.json at {path}", param_hint=name)
+        summaries.append(json.loads(file.read_text()))
+    try:
+        comparison = compare_couplings(*summaries)
+    except ValueError as error:
+        raise typer.BadParameter(str(error)) from error
+    table = comparison_markdown(comparison)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "comparison.json").write_text(json.dumps(comparison, indent=2))
+        (out / "comparison.md").write_text(table)
+    typer.echo(table)
