@@ -130,11 +130,19 @@ def test_modal_command_reads_the_rotor_from_a_model_file(tmp_path):
 
 def test_run_up_command_decoupled_from_a_model_file_with_a_housing(tmp_path):
     out = tmp_path / "dec"
-    result = runner.invoke(app, ["run-up", "--config", str(HOUSING_EXAMPLE), "--coupling",
-                                 "decoupled", "--out", str(out), "--t-end", "0.2",
-                                 "--no-progress"])
+    common = ["--config", str(HOUSING_EXAMPLE), "--out", str(out), "--t-end", "0.2",
+              "--no-progress"]
+    result = runner.invoke(app, ["run-up", *common])
     assert result.exit_code == 0, result.output
+    rigid = json.loads((out / "summary.json").read_text())
+    n_samples = rotorjax.RunUpResult.load(out / "runup.h5").data.sizes["time"]
+    # The decoupled housing response reuses the finished rigid run in --out.
+    result = runner.invoke(app, ["run-up", *common, "--coupling", "decoupled", "--resume"])
+    assert result.exit_code == 0, result.output
+    assert rotorjax.RunUpResult.load(out / "runup.h5").data.sizes["time"] == n_samples
     summary = json.loads((out / "summary.json").read_text())
+    assert summary["n_steps"] == rigid["n_steps"]
+    assert summary["max_eccentricity_inner"] == rigid["max_eccentricity_inner"]
     assert summary["coupling"] == "decoupled" and summary["preset"] is None
     assert summary["speed_hz_max"] == pytest.approx(70.0, rel=1e-6)  # 350 Hz/s for 0.2 s
     deformation = summary["max_shell_deformation_percent"]

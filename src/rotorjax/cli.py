@@ -90,11 +90,15 @@ def run_up_command(
     ),
     rtol: Annotated[float, typer.Option(help="relative tolerance (scaled state)")] = 1e-6,
     atol: Annotated[float, typer.Option(help="absolute tolerance (scaled state)")] = 1e-8,
-    resume: Annotated[bool, typer.Option(help="continue an interrupted run in --out")] = False,
+    resume: Annotated[bool, typer.Option(
+        help="continue an interrupted run in --out (a finished rigid run is reused as it is, "
+             "e.g. for --coupling decoupled)")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
     """Run-up 0 -> speed-max at ramp-rate: result file, figures and summary.json in --out."""
     import time
+
+    import equinox as eqx
 
     import rotorjax as rj
     from rotorjax.analysis.subsync import classify_subsynchronous
@@ -113,7 +117,11 @@ def run_up_command(
     if resume and not path.exists():
         raise typer.BadParameter(f"nothing to resume: {path} does not exist", param_hint="--resume")
     start = time.perf_counter()
-    result = rj.run_up(model, profile, settings=settings, t_end=t_end, progress=progress,
+    # The decoupled approach is a rigid-shell run-up first: its model has no housing, so
+    # that `--coupling decoupled --resume` reuses a finished rigid run in --out.
+    solved = model if coupling == "coupled" else eqx.tree_at(
+        lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
+    result = rj.run_up(solved, profile, settings=settings, t_end=t_end, progress=progress,
                        coupling="coupled" if coupling == "coupled" else "rigid",
                        out=None if resume else path, resume=path if resume else None)
     subsync = classify_subsynchronous(result)
