@@ -35,6 +35,12 @@ def test_example_file_is_the_passenger_car_preset():
     assert from_file.bearing_names == ("compressor", "turbine")
     assert [b.node for b in from_file.bearings] == [b.node for b in preset.bearings]
     assert float(from_file.bearings[1].outer.clearance) == pytest.approx(29e-6)
+    for mine, theirs in zip(from_file.bearings, preset.bearings):
+        for film in ("inner", "outer"):
+            for field in ("radius", "length", "clearance", "viscosity"):
+                assert float(getattr(getattr(mine, film), field)) == pytest.approx(
+                    float(getattr(getattr(theirs, film), field)), rel=1e-12), (film, field)
+        assert float(mine.ring_mass) == float(theirs.ring_mass)
     assert from_file.probe_names == preset.probe_names
 
 

@@ -29,7 +29,7 @@ def test_wheel_inertias():
     from rotorjax.presets import wheel_inertias
 
     Ip, Id = wheel_inertias(0.035, 0.040, 0.020)
-    assert Ip == pytest.approx(0.4 * 0.035 * 0.02**2)
+    assert Ip == pytest.approx(0.45 * 0.035 * 0.02**2)
     assert Id == pytest.approx(Ip / 2 + 0.035 * 0.02**2 / 12)
     # thin uniform disk limit: Ip = m R^2 / 2, Id = Ip / 2
     assert wheel_inertias(1.0, 2.0, 0.0, shape_factor=0.5) == pytest.approx((0.5, 0.25))

@@ -43,8 +43,10 @@ _SECTIONS_MM = (
 )
 _ELEMENT_LENGTH_MM = 5.0
 # Wheel inertias of a wheel of diameter D and axial length h: Ip = c m (D/2)^2 with
-# c = 0.4 between a solid disk (1/2) and a solid cone (3/10), Id = Ip / 2 + m h^2 / 12.
-_WHEEL_SHAPE_FACTOR = 0.4
+# c = 0.45 between a solid disk (1/2) and a solid cone (3/10), Id = Ip / 2 + m h^2 / 12.
+_WHEEL_SHAPE_FACTOR = 0.45
+_COMPRESSOR_WHEEL_DIAMETER = 0.044  # m (tuned, see passenger_car)
+_TURBINE_WHEEL_DIAMETER = 0.0385  # m (tuned, see passenger_car)
 _UNBALANCE = 1e-7  # kg m (0.1 g mm on each wheel, PHYSICS.md)
 
 
@@ -57,8 +59,8 @@ def wheel_inertias(mass, diameter, axial_length, shape_factor=_WHEEL_SHAPE_FACTO
 def reference_rotor() -> Rotor:
     """The reference turbocharger rotor: 26 Timoshenko elements of 5 mm, steel shaft.
 
-    Compressor wheel: 35 g, 40 mm diameter, 20 mm long, at 15 mm; turbine wheel: 95 g,
-    35 mm diameter, 20 mm long, at 110 mm; 0.1 g mm unbalance on each wheel (phase 0).
+    Compressor wheel: 35 g, 44 mm diameter, 20 mm long, at 15 mm; turbine wheel: 95 g,
+    38.5 mm diameter, 20 mm long, at 110 mm; 0.1 g mm unbalance on each wheel (phase 0).
     Node indices: ``REFERENCE_ROTOR_NODES``. No damping of its own.
     """
     steel = Material(E=211e9, G=81.2e9, rho=7810.0)
@@ -69,8 +71,9 @@ def reference_rotor() -> Rotor:
     shaft = Shaft(nodes=nodes_mm * 1e-3, outer_diameters=diameters_mm * 1e-3, material=steel)
 
     n = REFERENCE_ROTOR_NODES
-    compressor = Disk(n.compressor, 0.035, *wheel_inertias(0.035, 0.040, 0.020))
-    turbine = Disk(n.turbine, 0.095, *wheel_inertias(0.095, 0.035, 0.020))
+    compressor = Disk(n.compressor, 0.035,
+                      *wheel_inertias(0.035, _COMPRESSOR_WHEEL_DIAMETER, 0.020))
+    turbine = Disk(n.turbine, 0.095, *wheel_inertias(0.095, _TURBINE_WHEEL_DIAMETER, 0.020))
     return Rotor(
         shaft=shaft,
         disks=(compressor, turbine),
@@ -117,6 +120,19 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
 
     Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
     Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set).
+
+    How it was tuned (the paper publishes no parameters; README "Reproduced numbers"
+    has the measured table and the sensitivity runs): masses, positions and films are
+    the design notes' starting set. One-parameter run-ups (0 -> 3500 Hz in 2.5 s for
+    the trends, then the full 10 s ramp) over the inner film (C_i, L_i, mu_i), the
+    outer film (C_o, L_o, R_o, mu_o), the ring mass and the wheel inertias showed that
+    only the wheel inertias improve every target at once: larger polar and diametral
+    inertias (wheel diameters 44 / 38.5 mm instead of 40 / 35 mm, shape factor 0.45)
+    stiffen the conical modes gyroscopically, which delays Sub 3 and raises the Sub 2
+    frequency at high speed without delaying the Sub 1 -> Sub 2 jump. A stiffer or
+    more viscous outer film delays Sub 3 further but also the jump, and above ~2000 Hz
+    ends Sub 2. The Sub 2 frequency at 2170 Hz stays near 0.33 x rotor speed (paper
+    0.42) in every variant tried.
     Probes: the compressor nose (the paper's compressor-side measurement point) and the
     turbine end. Gravity 9.81 m/s^2 along -y. ``housing=True`` attaches the reduced
     ``passenger_car_housing`` (for ``run_up(..., coupling="coupled")``).
