@@ -104,3 +104,15 @@ from rotorjax.plots.housing import plot_housing_response as plot_housing_respons
 from rotorjax.reduction.sparse_craig_bampton import (  # noqa: E402
     sparse_craig_bampton as sparse_craig_bampton,
 )
+
+# --- design optimisation (issue 5) ---
+from rotorjax.analysis.design import ClearanceObjective as ClearanceObjective  # noqa: E402
+from rotorjax.analysis.design import HousingDesign as HousingDesign  # noqa: E402
+from rotorjax.analysis.design import ObjectiveTerms as ObjectiveTerms  # noqa: E402
+from rotorjax.analysis.design import band_clearance_loss as band_clearance_loss  # noqa: E402
+from rotorjax.analysis.design import excitation_band as excitation_band  # noqa: E402
+from rotorjax.analysis.design import followed_modes as followed_modes  # noqa: E402
+from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E402
+from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
+from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
+from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
