@@ -214,15 +214,20 @@ class RunUpResult:
         """Write a complete result file (same layout as a run-up writes)."""
         d = self.data
         attrs = {k: v for k, v in d.attrs.items() if k not in ("rotorjax_version", "status")}
+        housing_probes = ([str(p) for p in d["housing_probe"].values]
+                          if "housing_probe" in d.coords else [])
+        channels = {n: d[n].values for n in CHANNEL_DIMS if n in d}
+        channels.setdefault("housing_probe_disp",
+                            np.zeros((d.sizes["time"], len(housing_probes), len(DIRECTIONS))))
         writer = ResultWriter(
             path,
             probes=[str(p) for p in d["probe"].values],
             bearings=[str(b) for b in d["bearing"].values],
-            housing_probes=[str(p) for p in d["housing_probe"].values],
+            housing_probes=housing_probes,
             clearance_inner=d["clearance_inner"].values,
             clearance_outer=d["clearance_outer"].values,
             attrs=attrs,
         )
         checkpoint = {} if "final_state" not in d else {"state": d["final_state"].values}
-        writer.append(d["time"].values, {n: d[n].values for n in CHANNEL_DIMS}, checkpoint)
+        writer.append(d["time"].values, channels, checkpoint)
         writer.finish(self.status)
