@@ -102,7 +102,8 @@ def coupled_vs_rigid():
         system = rj.build_system(model, coupling)
         y0 = system.initial_state()
         start = time.perf_counter()
-        jax.block_until_ready(solve_window(system, profile, y0, 0.0, 1e-6, ts * 2e-5,
+        warm_ts = np.linspace(1e-6 / WINDOW_SAMPLES, 1e-6, WINDOW_SAMPLES)
+        jax.block_until_ready(solve_window(system, profile, y0, 0.0, 1e-6, warm_ts,
                                            settings).y_end)
         compile_s = time.perf_counter() - start
         start = time.perf_counter()
