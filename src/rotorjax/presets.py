@@ -86,10 +86,10 @@ class PassengerCarFilms(NamedTuple):
 
     inner_radius: float = 3.5e-3
     inner_length: float = 4.5e-3
-    inner_clearance: float = 12e-6
+    inner_clearance: float = 13e-6
     inner_viscosity: float = 6e-3
     outer_radius: float = 5.75e-3
-    outer_length: float = 5.5e-3
+    outer_length: float = 5.9e-3
     outer_clearance: float = 29e-6
     outer_viscosity: float = 10e-3
     ring_mass: float = 2.5e-3
@@ -119,7 +119,8 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
     """The paper's small passenger-car turbocharger (TARGETS.md): rotor in two floating rings.
 
     Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
-    Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set).
+    Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set, C_i and L_o
+    tuned).
 
     How it was tuned (the paper publishes no parameters; README "Reproduced numbers"
     has the measured table and the sensitivity runs): masses, positions and films are
@@ -130,8 +131,10 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
     inertias (wheel diameters 44 / 38.5 mm instead of 40 / 35 mm, shape factor 0.45)
     stiffen the conical modes gyroscopically, which delays Sub 3 and raises the Sub 2
     frequency at high speed without delaying the Sub 1 -> Sub 2 jump. A stiffer or
-    more viscous outer film delays Sub 3 further but also the jump, and above ~2000 Hz
-    ends Sub 2. The Sub 2 frequency at 2170 Hz stays near 0.33 x rotor speed (paper
+    more viscous outer film delays Sub 3 further but also the jump, and a larger inner
+    clearance brings the jump earlier (and Sub 3 too, sharply above 13 um): together,
+    C_i = 13 um (from 12) and L_o = 5.9 mm (from 5.5) put the jump at 529 Hz and Sub 3
+    at 1741 Hz. The Sub 2 frequency at 2170 Hz stays near 0.33 x rotor speed (paper
     0.42) in every variant tried.
     Probes: the compressor nose (the paper's compressor-side measurement point) and the
     turbine end. Gravity 9.81 m/s^2 along -y. ``housing=True`` attaches the reduced
