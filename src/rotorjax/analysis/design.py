@@ -52,8 +52,8 @@ import optax
 from jaxtyping import Array, Float, Int
 from tqdm.auto import tqdm
 
+from rotorjax.analysis.resonance import shell_waterfall
 from rotorjax.analysis.subsync import REGIMES
-from rotorjax.analysis.waterfall import default_window_s, sample_step, signal_waterfall
 from rotorjax.model.housing import label_mode_shapes, undamped_modes
 from rotorjax.model.housing_frame import (
     HousingFrameParams,
@@ -465,21 +465,12 @@ def line_amplitude(response, subsync, regime="sub2", *, bearing="compressor", ax
         raise ValueError("line_amplitude: the response has no speed_hz")
     if regime not in REGIMES:
         raise ValueError(f"regime: {regime!r}, expected one of {REGIMES}")
-    time_s = np.asarray(response.time, dtype=float)
-    speed_hz = np.asarray(response.speed_hz, dtype=float)
-    dt = sample_step(time_s)
-    window_s = float(default_window_s(time_s, speed_hz) if window_s is None else window_s)
-    channel = np.asarray(response.shell_disp_normalised)[
-        :, response.bearing_names.index(bearing), "xy".index(axis)]
-    waterfall = signal_waterfall(channel + 0j, speed_hz, dt, window_s, start_time_s=time_s[0])
+    waterfall = shell_waterfall(response, bearing, axis, window_s)
     row = REGIMES.index(regime)
     track_time = np.asarray(subsync.time_s, dtype=float)
     nearest = np.rint(np.interp(np.asarray(waterfall.time_s), track_time,
                                 np.arange(track_time.size))).astype(int)
     line = np.asarray(subsync.freq_hz, dtype=float)[row][nearest]
-    detected = np.isfinite(line)
-    df = float(waterfall.freq_resolution_hz)
-    peak = waterfall.peak(np.where(detected, line - df, np.inf),
-                          np.where(detected, line + df, -np.inf))
+    peak = waterfall.line_peak(line)
     amplitude = np.where(np.asarray(peak.found), 2.0 * np.asarray(peak.amplitude), np.nan)
     return np.asarray(waterfall.speed_hz), amplitude

@@ -105,36 +105,42 @@ def classify_order(frequency_hz, speed_hz, tracks, tolerance=DEFAULT_ORDER_TOLER
     if abs(frequency_hz / speed_hz - 1.0) < tolerance:
         return "1x"
     best, best_error = "?", tolerance
-    for name, (speeds, whirl) in tracks.items():
-        order = np.argsort(speeds)
-        whirl_here = np.interp(speed_hz, speeds[order], whirl[order], left=np.nan, right=np.nan)
+    for name, track in tracks.items():
+        whirl_here = _track_at(track, speed_hz)
         error = abs(frequency_hz / whirl_here - 1.0) if np.isfinite(whirl_here) else np.inf
         if error < best_error:
             best, best_error = name, error
     return best
 
 
-def _line_frequency(name, window_speed, tracks):
-    """Frequency of the excitation line ``name`` ("1x" or a track) per window (NaN if absent)."""
-    if name == "1x":
-        return window_speed
-    speeds, whirl = tracks[name]
+def _track_at(track, speed_hz):
+    """Whirl frequency of a ``(speed_hz, whirl_freq_hz)`` track at ``speed_hz`` (NaN outside)."""
+    speeds, whirl = track
     order = np.argsort(speeds)
-    return np.interp(window_speed, speeds[order], whirl[order], left=np.nan, right=np.nan)
+    return np.interp(speed_hz, speeds[order], whirl[order], left=np.nan, right=np.nan)
+
+
+def shell_waterfall(response, bearing="compressor", axis="x", window_s=None):
+    """Waterfall of one shell channel of a HousingResponse, normalised by C_o (the
+    channel the paper reads its peaks from), with the default window
+    ``1/sqrt(ramp rate)``. Plain numpy inputs (concrete values)."""
+    time_s = np.asarray(response.time, dtype=float)
+    speed_hz = np.asarray(response.speed_hz, dtype=float)
+    dt = sample_step(time_s)
+    window_s = float(default_window_s(time_s, speed_hz) if window_s is None else window_s)
+    b = response.bearing_names.index(bearing)
+    signal = np.asarray(response.shell_disp_normalised)[:, b, "xy".index(axis)]
+    return signal_waterfall(signal + 0j, speed_hz, dt, window_s, start_time_s=time_s[0])
 
 
 def _line_resonances(result, window_speed, tracks, modes_hz, floor, min_prominence,
                      mode_tolerance):
     """``(window, order, frequency_hz, amplitude)`` of the resonances along each line."""
-    df = float(result.freq_resolution_hz)
     found = []
     for name in ("1x", *tracks):
-        line = _line_frequency(name, window_speed, tracks)
-        valid = np.isfinite(line)
-        safe = np.where(valid, line, 0.0)
-        peak = result.peak(safe - 1.5 * df, safe + 1.5 * df)
-        amplitude = np.where(valid & np.asarray(peak.found), 2.0 * np.asarray(peak.amplitude),
-                             0.0)
+        line = window_speed if name == "1x" else _track_at(tracks[name], window_speed)
+        peak = result.line_peak(line, half_width_bins=1.5)
+        amplitude = np.where(np.asarray(peak.found), 2.0 * np.asarray(peak.amplitude), 0.0)
         if amplitude.max() <= floor:
             continue
         index, _ = scipy.signal.find_peaks(
@@ -182,12 +188,10 @@ def find_housing_resonances(
     names = tuple(mode_names) if mode_names is not None else tuple(
         f"mode {k}" for k in range(len(modes_hz)))
     time_s = np.asarray(response.time, dtype=float)
-    speed_hz = np.asarray(response.speed_hz, dtype=float)
     dt = sample_step(time_s)
-    window_s = float(default_window_s(time_s, speed_hz) if window_s is None else window_s)
-    b = response.bearing_names.index(bearing)
-    signal = np.asarray(response.shell_disp_normalised)[:, b, "xy".index(axis)]
-    result = signal_waterfall(signal + 0j, speed_hz, dt, window_s, start_time_s=time_s[0])
+    window_s = float(default_window_s(time_s, np.asarray(response.speed_hz, dtype=float))
+                     if window_s is None else window_s)
+    result = shell_waterfall(response, bearing, axis, window_s)
     freq = np.asarray(result.freq_hz)
     df = freq[1] - freq[0]
     n_windows = len(result.speed_hz)

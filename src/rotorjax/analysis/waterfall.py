@@ -278,15 +278,21 @@ class WaterfallResult(eqx.Module):
         """:func:`band_peak` of this waterfall's amplitude."""
         return band_peak(self.amplitude, self.freq_hz, self.speed_hz, lower_order, upper_order)
 
+    def line_peak(self, line_hz, half_width_bins: float = 1.0) -> SpectralPeak:
+        """:func:`spectral_peak` within ``half_width_bins`` bins of a per-window line
+        frequency ``line_hz`` (NaN where the line is absent: nothing found there)."""
+        half = half_width_bins * self.freq_resolution_hz
+        present = jnp.isfinite(line_hz)
+        return self.peak(jnp.where(present, line_hz - half, jnp.inf),
+                         jnp.where(present, line_hz + half, -jnp.inf))
+
     def order_track(self, order: float) -> Float[Array, " n_windows"]:
         """Amplitude along the line ``f = order * speed_hz`` (e.g. 1 for synchronous).
 
         The largest bin within one bin of the line, refined as in :func:`spectral_peak`
         (which removes the scalloping loss); zero where no local maximum lies there.
         """
-        df = self.freq_resolution_hz
-        line = order * self.speed_hz
-        found = self.peak(line - df, line + df)
+        found = self.line_peak(order * self.speed_hz)
         return jnp.where(found.found, found.amplitude, 0.0)
 
     def _freq_slice(self, freq_range_hz, scale):

@@ -145,6 +145,13 @@ class RunUpResult:
     """
 
     def __init__(self, data: xr.Dataset):
+        if "housing_probe_disp" not in data:  # rigid-shell datasets built elsewhere, old files
+            if "housing_probe" not in data.coords:
+                data = data.assign_coords(housing_probe=[])
+            data = data.assign_coords(direction=DIRECTIONS)
+            shape = (data.sizes["time"], data.sizes["housing_probe"], len(DIRECTIONS))
+            data = data.assign(housing_probe_disp=(
+                ("time", *CHANNEL_DIMS["housing_probe_disp"]), np.zeros(shape)))
         self.data = data
 
     @property
@@ -169,12 +176,9 @@ class RunUpResult:
         ``final_state`` (the scaled ODE state at the last sample) is kept as the
         variable ``final_state`` so that a later solve can start from it.
         """
-        channels = dict(channels)
-        channels.setdefault("housing_probe_disp",
-                            np.zeros((len(time), len(housing_probes), len(DIRECTIONS))))
         data_vars = {
             name: (("time", *dims), np.asarray(channels[name]))
-            for name, dims in CHANNEL_DIMS.items()
+            for name, dims in CHANNEL_DIMS.items() if name in channels
         }
         data_vars["clearance_inner"] = (("bearing",), np.asarray(clearance_inner, dtype=float))
         data_vars["clearance_outer"] = (("bearing",), np.asarray(clearance_outer, dtype=float))
@@ -214,20 +218,15 @@ class RunUpResult:
         """Write a complete result file (same layout as a run-up writes)."""
         d = self.data
         attrs = {k: v for k, v in d.attrs.items() if k not in ("rotorjax_version", "status")}
-        housing_probes = ([str(p) for p in d["housing_probe"].values]
-                          if "housing_probe" in d.coords else [])
-        channels = {n: d[n].values for n in CHANNEL_DIMS if n in d}
-        channels.setdefault("housing_probe_disp",
-                            np.zeros((d.sizes["time"], len(housing_probes), len(DIRECTIONS))))
         writer = ResultWriter(
             path,
             probes=[str(p) for p in d["probe"].values],
             bearings=[str(b) for b in d["bearing"].values],
-            housing_probes=housing_probes,
+            housing_probes=[str(p) for p in d["housing_probe"].values],
             clearance_inner=d["clearance_inner"].values,
             clearance_outer=d["clearance_outer"].values,
             attrs=attrs,
         )
         checkpoint = {} if "final_state" not in d else {"state": d["final_state"].values}
-        writer.append(d["time"].values, channels, checkpoint)
+        writer.append(d["time"].values, {n: d[n].values for n in CHANNEL_DIMS}, checkpoint)
         writer.finish(self.status)
