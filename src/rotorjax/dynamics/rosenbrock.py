@@ -41,14 +41,17 @@ Coefficients:
 """
 
 import dataclasses
+from collections.abc import Callable
 from typing import ClassVar
 
 import diffrax as dfx
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
 import jax.tree_util as jtu
 import numpy as np
+from diffrax._term import WrapTerm  # the direction wrapper diffeqsolve puts around terms
 from jax.flatten_util import ravel_pytree
 
 
@@ -216,6 +219,35 @@ class RosenbrockInterpolation(dfx.AbstractLocalInterpolation):
         return jtu.tree_map(_point, self.y0, self.y1, self.rows)
 
 
+class LinearisedODETerm(dfx.ODETerm):
+    """An ODETerm that also knows its own linearisation.
+
+    ``linearise(t, y, args) -> (f, df/dy, df/dt)`` for a flat array state ``y``. A
+    Rosenbrock solver uses it instead of ``jax.jacfwd`` of the whole vector field: a
+    problem whose nonlinearity sits in a few inputs (the films of a rotor) supplies a
+    Jacobian far cheaper than ``n`` tangents through the right-hand side. It must be the
+    exact Jacobian (the order conditions assume it).
+    """
+
+    linearise: Callable
+
+
+def _own_linearisation(terms, t, y, args):
+    """``(f, df/dy, df/dt)`` of a (possibly wrapped) LinearisedODETerm, else None.
+
+    diffeqsolve wraps terms for the integration direction d (internal time s = d t):
+    dy/ds = d f(d s), so the Jacobian is d J and the time derivative d^2 f_t = f_t.
+    """
+    direction = 1
+    while isinstance(terms, WrapTerm):
+        direction = direction * terms.direction
+        terms = terms.term
+    if not isinstance(terms, LinearisedODETerm):
+        return None
+    f, jac, dfdt = terms.linearise(direction * t, y, args)
+    return direction * f, direction * jac, dfdt
+
+
 class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
     """A Rosenbrock method given by its ``tableau`` (a class attribute), for ODETerms.
 
@@ -232,6 +264,8 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
     term_structure: ClassVar = dfx.ODETerm
     interpolation_cls: ClassVar = RosenbrockInterpolation
     tableau: ClassVar[RosenbrockTableau]
+    unroll_stages: bool = eqx.field(static=True, default=True)
+    linear_solve: str = eqx.field(static=True, default="lu")
 
     def order(self, terms):
         del terms
@@ -265,16 +299,27 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             value = increment(t0 + z[-1] * dt, z[:-1])
             return value, value
 
-        z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
-        jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
-        h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
+        linearised = _own_linearisation(terms, t0, y0, args)
+        if linearised is not None:
+            f, jac, dfdt = linearised
+            f0, h_jac, h2_dfdt = dt * f, dt * jac, (dt * dt) * dfdt
+        else:
+            z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
+            jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
+            h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
         w = jnp.eye(y0_flat.size, dtype=h_jac.dtype) / tableau.gamma - h_jac
-        lu_and_pivots = jsl.lu_factor(w)
+        if self.linear_solve == "inverse":
+            w_inverse = jnp.linalg.inv(w)
 
+            def solve_w(rhs):
+                return w_inverse @ rhs
+        else:
+            lu_and_pivots = jsl.lu_factor(w)
+
+            def solve_w(rhs):
+                return jsl.lu_solve(lu_and_pivots, rhs)
         # Stage 1 uses f0 from the Jacobian pass; stages 2..s run in one scan (one copy
         # of the vector field in the compiled step). Row i of `increments` holds u_i.
-        def solve_w(rhs):
-            return jsl.lu_solve(lu_and_pivots, rhs)
 
         stages = tableau.stages
         first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
@@ -295,7 +340,8 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             jnp.asarray(tableau.nodes[1:], dtype),
             jnp.asarray(tableau.time_weights[1:], dtype),
         )
-        increments, _ = jax.lax.scan(stage, increments, coefficients)
+        increments, _ = jax.lax.scan(stage, increments, coefficients,
+                                     unroll=stages - 1 if self.unroll_stages else 1)
 
         y1 = unravel(y0_flat + jnp.asarray(tableau.solution_weights, dtype) @ increments)
         y_error = unravel(jnp.asarray(tableau.error_weights, dtype) @ increments)

@@ -11,7 +11,7 @@ import equinox as eqx
 import jax.numpy as jnp
 
 from rotorjax.dynamics.root_finder import ConvergingChord
-from rotorjax.dynamics.rosenbrock import Rodas4, Rodas5P
+from rotorjax.dynamics.rosenbrock import LinearisedODETerm, Rodas4, Rodas5P
 from rotorjax.model.floating_ring import check_contact
 
 IMPLICIT_SOLVERS = {
@@ -72,11 +72,22 @@ def _vector_field(t, x, args):
     return system.vector_field(t, x, profile)
 
 
+def _linearise(t, x, args):
+    system, profile = args
+    return system.linearise(t, x, profile)
+
+
+def _term(settings):
+    """The vector field, with its cheap linearisation for the Rosenbrock solvers."""
+    if settings.solver in ROSENBROCK_SOLVERS:
+        return LinearisedODETerm(_vector_field, _linearise)
+    return dfx.ODETerm(_vector_field)
+
+
 def _contact(t, x, args, **kwargs):
     system, profile = args
     thresholds = jnp.stack([b.contact_threshold for b in system.bearings])
-    _, forces = system.bearing_forces(t, x, profile)
-    flags = check_contact(forces.eccentricity_inner, forces.eccentricity_outer, thresholds)
+    flags = check_contact(*system.eccentricities(x), thresholds)
     return jnp.any(flags > 0)
 
 
@@ -120,7 +131,7 @@ def _solve_window(system, profile, y0, t0, t1, ts, settings):
     )
     event = dfx.Event(_contact) if settings.detect_contact else None
     sol = dfx.diffeqsolve(
-        dfx.ODETerm(_vector_field), settings.make_solver(), t0, t1, None, y0,
+        _term(settings), settings.make_solver(), t0, t1, None, y0,
         args=(system, profile), saveat=saveat, stepsize_controller=controller,
         max_steps=settings.max_steps_per_segment, event=event, throw=False,
     )

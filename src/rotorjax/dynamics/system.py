@@ -33,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from rotorjax.dynamics.film_bank import KERNEL_INPUTS, KERNEL_OUTPUTS, FilmBank
 from rotorjax.dynamics.state import StateLayout
 from rotorjax.reduction.craig_bampton import craig_bampton
 
@@ -52,8 +53,38 @@ def _stack_tree(items):
     return jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *items)
 
 
+FILM_OUTPUTS = 7
+"""Outputs of one bearing's films: force on the journal (2) [N], on the ring (2), ring
+torque (1) [N m], force on the shell (2)."""
+
+
+def unbalance_coefficients(omega, domega, angle):
+    """Weights of the two basis unbalance forces ``f(0, 1, 0)`` and ``f(pi/2, 1, 0)``.
+
+    The unbalance force is linear in ``(cos phi, sin phi)`` (module docstring):
+    ``f(phi, W, W') = c_0 f(0, 1, 0) + c_1 f(pi/2, 1, 0)``.
+    """
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    return jnp.stack([omega**2 * c - domega * s, omega**2 * s + domega * c])
+
+
 class RunUpSystem(eqx.Module):
-    """Everything the right-hand side needs, precomputed; a pytree of arrays."""
+    """Everything the right-hand side needs, precomputed; a pytree of arrays.
+
+    The right-hand side is affine in the state apart from the films::
+
+        dx/dt = (A_0 + W' A_1 + W A_2) x + F_0 + F_u u(t) + Q vec G(Z),
+        Z = P x + p W,
+
+    with ``G`` the batched film kernel (:class:`rotorjax.dynamics.film_bank.FilmBank`)
+    of the ``(n_films, 6)`` kernel inputs ``Z``, ``u`` the two unbalance weights
+    (:func:`unbalance_coefficients`) and ``W`` the rotor speed. Every matrix is taken at
+    build time, exactly (forward-mode derivatives of linear maps), from the readable
+    form of the equations (:meth:`assemble`, :meth:`bearing_outputs`,
+    :meth:`film_kernel_inputs`). The Jacobian is then
+    ``A(t) + Q blockdiag(dG/dZ) P``: six tangents through the film batch instead of one
+    per state through the whole right-hand side (:meth:`linearise`).
+    """
 
     layout: StateLayout
     rotor_dynamics: Float[Array, "n m"]
@@ -68,6 +99,14 @@ class RunUpSystem(eqx.Module):
     """dv_h/dt = housing_dynamics @ [z_h, v_h, F_shell] (coupled runs only)."""
     shell_map: Float[Array, "nb2 nh"] | None  # shell position [m] = shell_map @ z_h
     housing_probe_map: Float[Array, "np3 nh"] | None  # housing probe position [m] (x, y, z)
+    # The folded form (class docstring), filled by build_system from `assemble`.
+    film_bank: FilmBank | None = None
+    linear_matrices: Float[Array, "3 N N"] | None = None  # A_0, A_1 (x W'), A_2 (x W)
+    kernel_input_map: Float[Array, "nf6 N"] | None = None  # P
+    kernel_input_speed: Float[Array, " nf6"] | None = None  # p (coefficient of W)
+    kernel_output_map: Float[Array, "N nf4"] | None = None  # Q
+    constant_forcing: Float[Array, " N"] | None = None  # F_0
+    unbalance_forcing: Float[Array, "N 2"] | None = None  # F_u
 
     # -- state -> physical quantities ---------------------------------------------
     def physical(self, x):
@@ -101,24 +140,48 @@ class RunUpSystem(eqx.Module):
         ]
         return p, _stack_tree(results)
 
-    # -- the right-hand side --------------------------------------------------------
-    def vector_field(self, t, x, profile):
-        p, forces = self.bearing_forces(t, x, profile)
+    def film_kernel_inputs(self, x, omega):
+        """``(n_films, 6)`` kernel inputs of every film (rotorjax.dynamics.film_bank), films
+        ordered inner, outer of bearing 0, then of bearing 1, ...: readable form."""
+        if self.kernel_input_map is not None:
+            flat = self.kernel_input_map @ x + self.kernel_input_speed * omega
+            return flat.reshape(-1, KERNEL_INPUTS)
+        p = self.physical(x)
+        rows = []
+        for i, bearing in enumerate(self.bearings):
+            spin = 0.0 * p["ring_spin"][i] if bearing.semi_floating else p["ring_spin"][i]
+            for film, a, b, w_a, w_b in (
+                (bearing.inner, "journal", "ring", omega, spin),
+                (bearing.outer, "ring", "shell", spin, 0.0 * spin),
+            ):
+                offset = (p[f"{a}_pos"][i] - p[f"{b}_pos"][i]) / film.clearance
+                rate = (p[f"{a}_vel"][i] - p[f"{b}_vel"][i]) / film.clearance
+                rows.append(jnp.stack([offset[0], offset[1], rate[0], rate[1],
+                                       w_a + 0.0 * spin, w_b]))
+        return jnp.stack(rows)
+
+    def eccentricities(self, x):
+        """``(inner, outer)`` true film eccentricities of every bearing (no film forces)."""
+        Z = self.film_kernel_inputs(x, 0.0)
+        eps = jnp.sqrt(Z[:, 0] ** 2 + Z[:, 1] ** 2)
+        return eps[0::2], eps[1::2]
+
+    # -- the equations, readable (used at build time to fold them) -----------------------
+    def assemble(self, x, outputs, omega, domega, unbalance):
+        """dx/dt from the state, the film outputs, the speed, its rate and the unbalance
+        weights: the equations of the module docstring, affine in ``x`` and ``outputs``."""
         b = self.layout.split(x)
-        omega, domega, angle = profile.omega(t), profile.domega(t), profile.angle(t)
-        c, s = jnp.cos(angle), jnp.sin(angle)
-        unbalance = jnp.stack([omega**2 * c - domega * s, omega**2 * s + domega * c])
         z, v = b["z_rotor"], b["v_rotor"]
         rotor_inputs = jnp.concatenate(
-            [z, domega * z, v, omega * v, forces.on_journal.reshape(-1), unbalance])
+            [z, domega * z, v, omega * v, outputs[:, 0:2].reshape(-1), unbalance])
         dv = self.rotor_dynamics @ rotor_inputs + self.rotor_constant
 
         masses = jnp.stack([bearing.ring_mass for bearing in self.bearings])
         inertias = jnp.stack([bearing.ring_inertia for bearing in self.bearings])
         weight = jnp.stack([jnp.zeros_like(masses), -self.gravity * masses], axis=-1)
-        ring_acc = (forces.on_ring + weight) / masses[:, None]
+        ring_acc = (outputs[:, 2:4] + weight) / masses[:, None]
         locked = np.array([bearing.semi_floating for bearing in self.bearings])
-        ring_spin_acc = jnp.where(locked, 0.0, forces.ring_torque / inertias)
+        ring_spin_acc = jnp.where(locked, 0.0, outputs[:, 4] / inertias)
 
         L, w0 = self.length_scale, OMEGA_REF
         parts = [
@@ -130,9 +193,83 @@ class RunUpSystem(eqx.Module):
         ]
         if self.layout.n_housing:
             housing_inputs = jnp.concatenate(
-                [b["z_housing"], b["v_housing"], forces.on_shell.reshape(-1)])
+                [b["z_housing"], b["v_housing"], outputs[:, 5:7].reshape(-1)])
             parts += [w0 * b["v_housing"], self.housing_dynamics @ housing_inputs]
         return jnp.concatenate(parts)
+
+    @staticmethod
+    def bearing_outputs(kernel_outputs):
+        """``(n_bearings, FILM_OUTPUTS)`` from the ``(n_films, 4)`` film kernel outputs, as
+        :meth:`rotorjax.FloatingRingBearing.forces` combines its two films."""
+        inner, outer = kernel_outputs[0::2], kernel_outputs[1::2]
+        return jnp.concatenate([inner[:, :2], outer[:, :2] - inner[:, :2],
+                                (inner[:, 3] + outer[:, 2])[:, None], -outer[:, :2]], axis=1)
+
+    def folded(self):
+        """This system with the matrices of the folded form (class docstring) filled in:
+        forward-mode derivatives of the linear maps of :meth:`assemble`,
+        :meth:`bearing_outputs` and :meth:`film_kernel_inputs` (exact)."""
+        n, nb = self.layout.size, self.layout.n_bearings
+        x0, k0, u0 = jnp.zeros(n), jnp.zeros((2 * nb, KERNEL_OUTPUTS)), jnp.zeros(2)
+
+        def rhs(x, kernel_outputs, omega, domega, unbalance):
+            return self.assemble(x, self.bearing_outputs(kernel_outputs), omega, domega,
+                                 unbalance)
+
+        def in_state(omega, domega):
+            return jax.jacfwd(lambda x: rhs(x, k0, omega, domega, u0))(x0)
+
+        A0 = in_state(0.0, 0.0)
+        linear = jnp.stack([A0, in_state(0.0, 1.0) - A0, in_state(1.0, 0.0) - A0])
+        output_map = jax.jacfwd(lambda k: rhs(x0, k, 0.0, 0.0, u0))(k0).reshape(n, -1)
+        input_map = jax.jacfwd(lambda x: self.film_kernel_inputs(x, 0.0))(x0).reshape(-1, n)
+        input_speed = jax.jacfwd(lambda w: self.film_kernel_inputs(x0, w))(0.0).reshape(-1)
+        films = [f for b in self.bearings for f in (b.inner, b.outer)]
+        constant = rhs(x0, k0, 0.0, 0.0, u0)
+        unbalance = jax.jacfwd(lambda u: rhs(x0, k0, 0.0, 0.0, u))(u0)
+        return eqx.tree_at(
+            lambda s: (s.film_bank, s.linear_matrices, s.kernel_input_map,
+                       s.kernel_input_speed, s.kernel_output_map, s.constant_forcing,
+                       s.unbalance_forcing),
+            self,
+            (FilmBank.of(films), linear, input_map, input_speed, output_map, constant,
+             unbalance),
+            is_leaf=lambda leaf: leaf is None)
+
+    # -- the right-hand side --------------------------------------------------------
+    def _drive(self, t, profile):
+        """``(W, W', u)`` at time t: speed, its rate and the unbalance weights."""
+        omega, domega = profile.omega(t), profile.domega(t)
+        return omega, domega, unbalance_coefficients(omega, domega, profile.angle(t))
+
+    def _affine(self, x, drive):
+        omega, domega, unbalance = drive
+        A = self.linear_matrices
+        return ((A[0] + domega * A[1] + omega * A[2]) @ x + self.constant_forcing
+                + self.unbalance_forcing @ unbalance)
+
+    def vector_field(self, t, x, profile):
+        drive = self._drive(t, profile)
+        outputs = self.film_bank.outputs(self.film_kernel_inputs(x, drive[0]))
+        return self._affine(x, drive) + self.kernel_output_map @ outputs.reshape(-1)
+
+    def linearise(self, t, x, profile):
+        """``(f, df/dx, df/dt)`` at (t, x): the right-hand side, its Jacobian and its time
+        derivative, with the film kernel differentiated alone (class docstring)."""
+        drive, drive_rate = jax.jvp(lambda s: self._drive(s, profile), (t,), (1.0,))
+        (omega, domega, _), (omega_rate, domega_rate, unbalance_rate) = drive, drive_rate
+        outputs, slopes = self.film_bank.outputs_and_slopes(self.film_kernel_inputs(x, omega))
+        Q, P, A = self.kernel_output_map, self.kernel_input_map, self.linear_matrices
+        n_films = slopes.shape[0]
+        # Q blockdiag(dG/dZ) P, with the film blocks as one batched product.
+        QG = jnp.einsum("nfo,fok->nfk", Q.reshape(-1, n_films, KERNEL_OUTPUTS), slopes)
+        QG = QG.reshape(Q.shape[0], -1)
+        f = self._affine(x, drive) + Q @ outputs.reshape(-1)
+        jacobian = A[0] + domega * A[1] + omega * A[2] + QG @ P
+        dfdt = ((domega_rate * A[1] + omega_rate * A[2]) @ x
+                + self.unbalance_forcing @ unbalance_rate
+                + omega_rate * (QG @ self.kernel_input_speed))
+        return f, jacobian, dfdt
 
     # -- sampled output channels (docs/results.md) ------------------------------------
     def channels(self, t, x, profile):
@@ -238,4 +375,4 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         housing_dynamics=housing_dynamics,
         shell_map=shell_map,
         housing_probe_map=housing_probe_map,
-    )
+    ).folded()

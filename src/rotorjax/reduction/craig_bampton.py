@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.scipy.linalg import solve_triangular
 
-from rotorjax.reduction.eigen import eigh
+from rotorjax.reduction.eigen import canonical_eigenbasis, eigh
 from rotorjax.reduction.modal import campbell
 from rotorjax.reduction.reduced_model import ReducedModel
 
@@ -44,11 +44,16 @@ def fixed_interface_modes(M_ii, K_ii, n_modes):
     """Lowest ``n_modes`` eigenpairs of ``K_ii phi = omega^2 M_ii phi``, unit modal mass.
 
     Reduced to a standard symmetric problem with the Cholesky factor ``M_ii = L L^T``.
+    The basis is canonical (:func:`rotorjax.reduction.eigen.canonical_eigenbasis`):
+    degenerate pairs (x-z / y-z bending) come out as the same vectors in every build,
+    eager, jit, vmap or grad, so a reduced state means one motion.
     """
     L = jnp.linalg.cholesky(M_ii)
     A = solve_triangular(L, solve_triangular(L, K_ii, lower=True).T, lower=True)
     omega2, U = eigh(0.5 * (A + A.T))
-    return omega2[:n_modes], solve_triangular(L.T, U[:, :n_modes], lower=False)
+    phi = solve_triangular(L.T, U, lower=False)
+    phi = canonical_eigenbasis(omega2, phi)
+    return omega2[:n_modes], phi[:, :n_modes]
 
 
 @eqx.filter_jit

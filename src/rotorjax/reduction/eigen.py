@@ -17,6 +17,7 @@ degeneracy, e.g. an isotropic change of an isotropic rotor).
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 DEGENERACY_RTOL = 1e-8
 
@@ -54,3 +55,54 @@ def _eigh_jvp(primals, tangents):
     w, v = jnp.linalg.eigh(a)
     p = v.T @ (0.5 * (da + da.T)) @ v
     return (w, v), (jnp.diagonal(p), v @ (_inverse_gaps(w) * p))
+
+
+# -- a basis that does not depend on how the eigensolver was compiled ------------------
+_CLUSTER_RTOL = 1e-8
+"""Eigenvalues closer than this (relative to the largest) form one degenerate cluster."""
+
+
+def _fixed_weights(n, seed):
+    """A fixed vector of distinct weights in [1, 2): generic, yet the same in every build."""
+    return 1.0 + np.random.default_rng(seed).random(n)
+
+
+def canonical_eigenbasis(eigenvalues, vectors):
+    """The eigenbasis of ``(eigenvalues, vectors)`` made unique inside degenerate clusters.
+
+    ``vectors`` (``(n, k)``, columns of an orthonormal or mass-orthonormal eigenbasis,
+    eigenvalues ascending) is unique only up to a rotation inside each cluster of
+    repeated eigenvalues (the x-z / y-z bending pairs of an axisymmetric rotor) and up to
+    the sign of each column. LAPACK returns different rotations under different
+    compilations, so a reduced coordinate would mean different motions in different
+    builds. Here each cluster's span (which is well defined) is re-diagonalised with a
+    fixed generic diagonal form ``A = diag(w)``: the new basis vectors are the
+    eigenvectors of the cluster block of ``V^T A V``, which depend on the span only
+    (they are the stationary points of ``v^T A v`` on the span), and each column's sign
+    makes ``s^T v > 0`` for a second fixed generic vector ``s``. For a pair of pure
+    x-z and y-z modes this returns the two pure-plane modes.
+
+    Mass normalisation is kept: the rotation is orthogonal, and since ``V -> V Q``
+    (``Q`` orthogonal inside a cluster) maps the block ``V^T A V`` to ``Q^T (V^T A V) Q``,
+    the result ``V R`` does not depend on the rotation LAPACK chose. Inside ``jit`` the
+    clusters are found from the eigenvalues (``_CLUSTER_RTOL``); an offset per cluster
+    larger than any block's spectrum keeps the blocks apart in one ``eigh`` of the
+    block-diagonal matrix, so the columns stay in cluster (frequency) order.
+    """
+    n, k = vectors.shape
+    if k == 0:
+        return vectors
+    weights = jnp.asarray(_fixed_weights(n, 1968), vectors.dtype)
+    signs = jnp.asarray(_fixed_weights(n, 1969) - 1.5, vectors.dtype)
+    scale = jnp.max(jnp.abs(eigenvalues))
+    gaps = jnp.diff(eigenvalues) > _CLUSTER_RTOL * jnp.where(scale > 0, scale, 1.0)
+    cluster = jnp.concatenate([jnp.zeros(1, jnp.int32), jnp.cumsum(gaps, dtype=jnp.int32)])
+    same = cluster[:, None] == cluster[None, :]
+    block = jnp.where(same, vectors.T @ (weights[:, None] * vectors), 0.0)
+    # Every block's eigenvalues lie in [0, max(w) trace(V_c^T V_c)] <= [0, 2 sum |v|^2].
+    step = 4.0 * jnp.sum(vectors * vectors)
+    offset = step * cluster.astype(vectors.dtype)
+    _, rotation = jnp.linalg.eigh(0.5 * (block + block.T) + jnp.diag(offset))
+    rotated = vectors @ rotation
+    sign = jnp.sign(signs @ rotated)
+    return rotated * jnp.where(sign == 0, 1.0, sign)
