@@ -48,10 +48,11 @@ from scipy.integrate import solve_ivp
 
 import rotorjax  # noqa: F401  (enables float64)
 from rotorjax import presets
-from rotorjax.dynamics.runup import run_up, sample_grid
+from rotorjax.dynamics.runup import sample_grid
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import OMEGA_REF, RunUpSystem, build_system
+from rotorjax.io.runs import run_up
 from rotorjax.model.films import (
     _RHO_SQ_TINY,
     SATURATION_ECCENTRICITY,
@@ -170,7 +171,7 @@ def numpy_rhs(c: NumpyConstants):
         on_ring = np.stack([outer.force_x, outer.force_y], axis=-1) - on_journal
 
         cos, sin = np.cos(angle), np.sin(angle)
-        unbalance = [omega**2 * cos - domega * sin, omega**2 * sin + domega * cos]
+        unbalance = [omega**2 * cos + domega * sin, omega**2 * sin - domega * cos]
         inputs = np.concatenate([z, domega * z, v, omega * v, on_journal.ravel(), unbalance])
         dv = c.rotor_dynamics @ inputs + c.rotor_constant
         ring_acc = (on_ring + weight) / c.ring_mass[:, None]
@@ -226,8 +227,8 @@ def numba_rhs(c: NumpyConstants):
             out[base + 2 * nb + 2 * b] = (fox - fix) / ring_mass[b] / (L * w0)
             out[base + 2 * nb + 2 * b + 1] = ((foy - fiy) / ring_mass[b] - gravity) / (L * w0)
             out[base + 4 * nb + b] = free[b] * (t_ring_in + t_ring_out) / ring_inertia[b] / w0
-        inputs[4 * n + 2 * nb] = omega**2 * np.cos(angle) - domega * np.sin(angle)
-        inputs[4 * n + 2 * nb + 1] = omega**2 * np.sin(angle) + domega * np.cos(angle)
+        inputs[4 * n + 2 * nb] = omega**2 * np.cos(angle) + domega * np.sin(angle)
+        inputs[4 * n + 2 * nb + 1] = omega**2 * np.sin(angle) - domega * np.cos(angle)
         out[:n] = w0 * v
         out[n:2 * n] = rotor_dynamics @ inputs + rotor_constant
         return out

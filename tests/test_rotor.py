@@ -58,13 +58,47 @@ def test_unbalance_force():
     angle, omega, omega_dot = 0.3, 2000.0, 50.0
     f = np.asarray(rotor.unbalance_force(angle, omega, omega_dot))
     a = angle + 0.5
-    assert f[4] == pytest.approx(1e-7 * (omega**2 * np.cos(a) - omega_dot * np.sin(a)))
-    assert f[5] == pytest.approx(1e-7 * (omega**2 * np.sin(a) + omega_dot * np.cos(a)))
+    assert f[4] == pytest.approx(1e-7 * (omega**2 * np.cos(a) + omega_dot * np.sin(a)))
+    assert f[5] == pytest.approx(1e-7 * (omega**2 * np.sin(a) - omega_dot * np.cos(a)))
     assert np.count_nonzero(f) == 2
     # the force rotates with the rotor: |f| = U sqrt(omega^4 + omega_dot^2)
     assert np.hypot(f[4], f[5]) == pytest.approx(1e-7 * np.hypot(omega**2, omega_dot))
     d_angle = jax.grad(lambda t: rotor.unbalance_force(t, omega, 0.0)[5])(angle)
     assert d_angle == pytest.approx(1e-7 * omega**2 * np.cos(a))
+
+
+def _point_mass_on_spinning_disk(m, r, phase, phi):
+    """Position of a point mass ``m`` at radius ``r``, angle ``phi(t) + phase``, on a disk
+    spinning about its fixed centre, and the force it exerts on the disk: by momentum
+    balance minus its mass times its acceleration (differentiated with JAX)."""
+
+    def position(t):
+        a = phi(t) + phase
+        return r * jnp.array([jnp.cos(a), jnp.sin(a)])
+
+    def force_on_disk(t):
+        return -m * jax.jacfwd(jax.jacfwd(position))(t)
+
+    return force_on_disk
+
+
+def test_unbalance_force_is_minus_mass_times_acceleration_of_the_unbalance_mass():
+    m, r = 2e-3, 5e-5  # 2 g at 0.05 mm: U = 1e-7 kg m, as small_rotor's unbalance
+    rotor = small_rotor(unbalances=[rj.Unbalance(node=1, mass_radius=m * r, phase=0.5)])
+
+    def phi(t):  # phi' > 0 up to t = 0.138 s; phi'' changes sign at t = 0.0667 s
+        return 0.3 + 2000.0 * t + 2e5 * t**2 - 1e6 * t**3
+
+    force_on_disk = _point_mass_on_spinning_disk(m, r, 0.5, phi)
+    for t in (0.0, 0.03, 0.09, 0.12):
+        omega, omega_dot = jax.grad(phi)(t), jax.grad(jax.grad(phi))(t)
+        expected = np.asarray(force_on_disk(t))
+        f = np.asarray(rotor.unbalance_force(phi(t), omega, omega_dot))
+        np.testing.assert_allclose(f[4:6], expected, rtol=1e-12, atol=1e-18)
+        # the tangential part opposes the rotation while the rotor speeds up, and
+        # drives it while the rotor slows down
+        tangent = np.array([-np.sin(phi(t) + 0.5), np.cos(phi(t) + 0.5)])
+        assert np.sign(f[4:6] @ tangent) == -np.sign(float(omega_dot))
 
 
 def test_from_matrices_jeffcott():

@@ -152,3 +152,79 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
         n_modes=n_modes,
         housing=reduce_housing(passenger_car_housing()) if housing else None,
     )
+
+
+class JeffcottFloatingRing(NamedTuple):
+    """Parameters of ``jeffcott_floating_ring`` (SI): the issue-16 reference system.
+
+    The one floating ring bearing stands for the two bearings of the rotor: its film
+    forces and torques are those of both together, obtained by doubling the viscosities
+    (``2 x 0.01`` and ``2 x 0.02`` Pa s; short-bearing forces and torques are linear in
+    the viscosity). The ring mass and polar inertia are those of the one lumped ring as
+    the reference system states them (see ``jeffcott_floating_ring``).
+    """
+
+    disk_mass: float = 3.0
+    journal_mass: float = 0.01
+    shaft_stiffness: float = 1e7
+    shaft_damping_ratio: float = 0.01
+    """c = ratio x sqrt(k m_disk): 54.8 N s/m, in parallel with the shaft spring."""
+    unbalance: float = 3e-5
+    unbalance_phase: float = 0.0
+    inner_radius: float = 12.5e-3
+    inner_length: float = 20e-3
+    inner_clearance: float = 50e-6
+    inner_viscosity: float = 2 * 0.01
+    outer_radius: float = 20e-3
+    outer_length: float = 20e-3
+    outer_clearance: float = 70e-6
+    outer_viscosity: float = 2 * 0.02
+    ring_mass: float = 0.08
+    ring_inertia: float = 20e-6
+    gravity: float = 9.81
+
+
+JEFFCOTT_FLOATING_RING = JeffcottFloatingRing()
+JEFFCOTT_DOF_NAMES = ("x0", "y0", "x1", "y1")
+"""Node 0: the journal (in the bearing); node 1: the disk (unbalance)."""
+
+
+def jeffcott_matrices(p: JeffcottFloatingRing = JEFFCOTT_FLOATING_RING):
+    """``(M, K, C)`` of the Jeffcott rotor over ``JEFFCOTT_DOF_NAMES``: two point masses
+    joined by the shaft spring ``k`` and the damper ``c = ratio sqrt(k m_disk)`` in
+    parallel, per direction ``k [[1, -1], [-1, 1]]`` (no gyroscopic terms)."""
+    link = np.kron(np.array([[1.0, -1.0], [-1.0, 1.0]]), np.eye(2))
+    M = np.diag([p.journal_mass, p.journal_mass, p.disk_mass, p.disk_mass])
+    damping = p.shaft_damping_ratio * np.sqrt(p.shaft_stiffness * p.disk_mass)
+    return M, p.shaft_stiffness * link, damping * link
+
+
+def jeffcott_floating_ring(p: JeffcottFloatingRing = JEFFCOTT_FLOATING_RING):
+    """A Jeffcott rotor (disk 3 kg, journal 0.01 kg, 1e7 N/m) in one floating ring bearing.
+
+    The reference system of issue 16, checked there against an independent transient
+    code (SciPy LSODA, short-bearing films): the matrix rotor of ``jeffcott_matrices``
+    (``rotorjax.Rotor.from_matrices``, DOFs ``x0, y0`` journal, ``x1, y1`` disk), the
+    unbalance on the disk, one full-floating ring bearing at the journal for both
+    bearings of the rotor (viscosities doubled, :class:`JeffcottFloatingRing`),
+    gravity on journal, disk and ring. Probes: the journal and the disk. ``n_modes = 2``
+    keeps the disk's x, y (the interior DOFs of the reduction) exactly.
+    """
+    from rotorjax.model.disk import Unbalance
+    from rotorjax.model.films import Film
+    from rotorjax.model.floating_ring import FloatingRingBearing
+    from rotorjax.model.turbocharger import Turbocharger
+
+    M, K, C = jeffcott_matrices(p)
+    rotor = Rotor.from_matrices(
+        M, K, C=C, dof_names=JEFFCOTT_DOF_NAMES,
+        unbalances=[Unbalance(node=1, mass_radius=p.unbalance, phase=p.unbalance_phase)])
+    inner = Film(radius=p.inner_radius, length=p.inner_length, clearance=p.inner_clearance,
+                 viscosity=p.inner_viscosity)
+    outer = Film(radius=p.outer_radius, length=p.outer_length, clearance=p.outer_clearance,
+                 viscosity=p.outer_viscosity)
+    bearing = FloatingRingBearing(node=0, inner=inner, outer=outer, ring_mass=p.ring_mass,
+                                  ring_inertia=p.ring_inertia)
+    return Turbocharger(rotor=rotor, bearings=(bearing,), bearing_names=("bearing",),
+                        probe_nodes=(0, 1), probe_names=("journal", "disk"), n_modes=2,
+                        gravity=p.gravity)

@@ -23,8 +23,11 @@ The hot path: every linear operation on the state is folded, at build time, into
 matrix per subsystem acting on the scaled state (see rotorjax.dynamics.state), so
 an evaluation of the right-hand side is two small matrix products plus the film
 kernel. The unbalance force is linear in ``(cos phi, sin phi)``:
-``f(phi, W, W') = (W^2 cos phi - W' sin phi) f(0, 1, 0) + (W^2 sin phi + W' cos phi)
-f(pi/2, 1, 0)``, so two reduced force vectors carry it exactly.
+``f(phi, W, W') = (W^2 cos phi + W' sin phi) f(0, 1, 0) + (W^2 sin phi - W' cos phi)
+f(pi/2, 1, 0)``, so two reduced force vectors carry it exactly (from
+``f = U (W^2 (cos a, sin a) + W' (sin a, -cos a))``, ``a = phi + phase``, minus the
+unbalance mass times its acceleration, rotorjax.model.disk, expanded with the angle
+sums of ``a``).
 """
 
 import equinox as eqx
@@ -107,7 +110,7 @@ class RunUpSystem(eqx.Module):
         b = self.layout.split(x)
         omega, domega, angle = profile.omega(t), profile.domega(t), profile.angle(t)
         c, s = jnp.cos(angle), jnp.sin(angle)
-        unbalance = jnp.stack([omega**2 * c - domega * s, omega**2 * s + domega * c])
+        unbalance = jnp.stack([omega**2 * c + domega * s, omega**2 * s - domega * c])
         z, v = b["z_rotor"], b["v_rotor"]
         rotor_inputs = jnp.concatenate(
             [z, domega * z, v, omega * v, forces.on_journal.reshape(-1), unbalance])

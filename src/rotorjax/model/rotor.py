@@ -21,7 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from rotorjax.model.disk import Disk, PointMass, Unbalance
+from rotorjax.model.disk import Disk, PointMass, Unbalance, unbalance_force
 from rotorjax.model.shaft import DOF_PER_NODE, Shaft
 from rotorjax.model.structure import LinearStructure
 from rotorjax.model.validation import as_float, require_node, require_nonnegative
@@ -118,25 +118,25 @@ class Rotor(eqx.Module):
     def unbalance_force(self, angle, omega, omega_dot) -> Float[Array, " n"]:
         """Force of the unbalances at rotor angle ``angle`` [rad], speed and acceleration.
 
-        ``f_x = U (omega^2 cos(a) - omega_dot sin(a))``,
-        ``f_y = U (omega^2 sin(a) + omega_dot cos(a))`` with ``a = angle + phase``
-        (PHYSICS.md, rotor with variable speed).
+        ``f_x = U (omega^2 cos(a) + omega_dot sin(a))``,
+        ``f_y = U (omega^2 sin(a) - omega_dot cos(a))`` with ``a = angle + phase``:
+        minus the unbalance mass times its acceleration
+        (:func:`rotorjax.model.disk.unbalance_force`, derived in rotorjax.model.disk).
         """
-        force = jnp.zeros(self.n_dof)
-        if not self.unbalances:
-            return force
-        U = jnp.stack([u.mass_radius for u in self.unbalances])
-        a = angle + jnp.stack([u.phase for u in self.unbalances])
-        x = np.array([DOF_PER_NODE * u.node for u in self.unbalances])
-        fx = U * (omega**2 * jnp.cos(a) - omega_dot * jnp.sin(a))
-        fy = U * (omega**2 * jnp.sin(a) + omega_dot * jnp.cos(a))
-        return force.at[x].add(fx).at[x + 1].add(fy)
+        return unbalance_force(self.unbalances, self.dof_names, angle, omega, omega_dot)
 
     @staticmethod
-    def from_matrices(M, K, G=None, C=None, K_acc=None, dof_names=None) -> LinearStructure:
+    def from_matrices(M, K, G=None, C=None, K_acc=None, dof_names=None,
+                      unbalances=()) -> LinearStructure:
         """A rotor given by its matrices (a Jeffcott model, an FE export).
 
         Missing ``G``/``C`` are zero; a missing ``K_acc`` is ``G``, as for the FE rotor.
+        ``unbalances`` sit on nodes whose DOFs are named ``x{node}``, ``y{node}`` in
+        ``dof_names`` (any number of DOFs per node otherwise); the result runs through
+        ``build_system``/``run_up`` as the rotor of a :class:`rotorjax.Turbocharger`
+        whose bearing and probe nodes have such x, y DOFs too. Gravity acts on the DOFs
+        whose names start with ``y`` (through ``M``).
         """
         K_acc = G if K_acc is None else K_acc
-        return LinearStructure.from_matrices(M, K, C=C, G=G, K_acc=K_acc, dof_names=dof_names)
+        return LinearStructure.from_matrices(M, K, C=C, G=G, K_acc=K_acc, dof_names=dof_names,
+                                             unbalances=unbalances)

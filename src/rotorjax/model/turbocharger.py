@@ -13,12 +13,18 @@ from rotorjax.model.validation import require_nonnegative
 class Turbocharger(eqx.Module):
     """Rotor + floating ring bearings + gravity + named probe points (+ optional housing).
 
+    Any number of bearings (one for a Jeffcott rotor whose single bearing stands for
+    two, see examples/jeffcott_floating_ring.py).
+
     Args:
-        rotor: a :class:`rotorjax.Rotor` (shaft, wheels, unbalances).
+        rotor: a :class:`rotorjax.Rotor` (shaft, wheels, unbalances), or a rotor given by
+            its matrices (:meth:`rotorjax.Rotor.from_matrices`, any DOFs per node); the
+            bearing and probe nodes need DOFs named ``x{node}`` and ``y{node}``.
         bearings: the :class:`rotorjax.FloatingRingBearing` s, compressor side first.
         bearing_names: a name per bearing (default ``("compressor", "turbine")``).
         probe_nodes / probe_names: shaft nodes whose x, y are recorded.
-        n_modes: fixed-interface modes kept in the rotor reduction.
+        n_modes: fixed-interface modes kept in the rotor reduction (at most the number
+            of DOFs that are not x, y of a bearing node; all of them keep it exact).
         gravity: [m/s^2], acting along -y.
         housing: a reduced housing for ``coupling="coupled"`` (M, K, C, shell_map).
     """
@@ -37,13 +43,20 @@ class Turbocharger(eqx.Module):
             raise ValueError("Turbocharger.bearing_names needs one name per bearing")
         if len(self.probe_nodes) != len(self.probe_names):
             raise ValueError("Turbocharger.probe_names needs one name per probe node")
-        n_nodes = len(self.rotor.dof_names) // 4
+        names = set(self.rotor.dof_names)
         for field, nodes in (("bearings", [b.node for b in self.bearings]),
                              ("probe_nodes", self.probe_nodes)):
-            bad = [n for n in nodes if not 0 <= n < n_nodes]
-            if bad:
-                raise ValueError(f"Turbocharger.{field}: node(s) {bad} not in the rotor "
-                                 f"(nodes 0..{n_nodes - 1})")
-        if self.n_modes < 0:
-            raise ValueError("Turbocharger.n_modes must be >= 0")
+            for k, node in enumerate(nodes):
+                missing = [f"{a}{node}" for a in ("x", "y") if f"{a}{node}" not in names]
+                if missing:
+                    what = f"bearings[{k}].node" if field == "bearings" else f"probe_nodes[{k}]"
+                    raise ValueError(f"Turbocharger.{what} = {node}: node not in the rotor "
+                                     f"(it has no DOFs named {missing})")
+        if not callable(getattr(self.rotor, "unbalance_force", None)):
+            raise ValueError("Turbocharger.rotor: needs an unbalance_force method (a "
+                             "rotorjax.Rotor, or rotorjax.Rotor.from_matrices for matrices)")
+        n_interior = len(self.rotor.dof_names) - 2 * len({b.node for b in self.bearings})
+        if not 0 <= self.n_modes <= n_interior:
+            raise ValueError(f"Turbocharger.n_modes must be in [0, {n_interior}] (the rotor "
+                             f"DOFs that are not x, y of a bearing node), got {self.n_modes}")
         require_nonnegative("Turbocharger.gravity", self.gravity)
