@@ -13,10 +13,10 @@ from scipy.integrate import solve_ivp
 
 import rotorjax as rj
 from rotorjax.dynamics import runup as runup_module
-from rotorjax.dynamics.runup import run_up
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import build_system
+from rotorjax.io.runs import run_up
 from rotorjax.model.turbocharger import Turbocharger
 
 SETTINGS = SolverSettings(segment_duration=0.02, sample_rate_hz=500.0)

@@ -52,7 +52,7 @@ from rotorjax.model.floating_ring import FloatingRingBearing as FloatingRingBear
 from rotorjax.dynamics.rosenbrock import Rodas4 as Rodas4
 from rotorjax.dynamics.rosenbrock import Rodas5P as Rodas5P
 from rotorjax.dynamics.runup import RunUpError as RunUpError
-from rotorjax.dynamics.runup import run_up as run_up
+from rotorjax.io.runs import run_up as run_up
 from rotorjax.dynamics.solve import SolverSettings as SolverSettings
 from rotorjax.dynamics.solve import WindowSolution as WindowSolution
 from rotorjax.dynamics.solve import solve_window as solve_window

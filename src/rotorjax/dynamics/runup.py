@@ -1,18 +1,21 @@
-"""The run-up driver: segmented implicit solves, progress, result file, resume.
+"""The run-up driver: segmented implicit solves, progress, a recorder per segment, resume.
 
-``run_up`` cuts the run into equal segments, each one call of the compiled
-:func:`rotorjax.dynamics.solve.solve_window` (compiled once, reused). Every finished
-segment is appended to the result file together with the state at its end, so an
-interrupted run keeps its work and ``run_up(..., resume=path)`` continues from the
-last finished segment. Each segment starts with the controller's own initial step
-size, so a resumed run takes exactly the same steps as an uninterrupted one.
+``simulate`` cuts the run into equal segments, each one call of the compiled
+:func:`rotorjax.dynamics.solve.solve_window` (compiled once, reused), and hands every
+finished segment with the state at its end to a recorder
+(:mod:`rotorjax.dynamics.recorder`: in memory, or the HDF5 file of
+:mod:`rotorjax.io.results`). A recorder that holds an interrupted run makes ``simulate``
+continue from its last committed segment. Each segment starts with the controller's own
+initial step size, so a resumed run takes exactly the same steps as an uninterrupted
+one. The driver knows nothing about files; ``rotorjax.run_up(..., out=, resume=)``
+(:mod:`rotorjax.io.runs`) builds the recorder from paths.
 """
 
 import hashlib
 import json
 import math
 import time
-from pathlib import Path
+from dataclasses import dataclass
 
 import diffrax as dfx
 import jax
@@ -20,16 +23,31 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
-from rotorjax._version import __version__
+from rotorjax.dynamics.recorder import (
+    CONTINUABLE,
+    STOPPED,
+    Checkpoint,
+    MemoryRecorder,
+    Recorder,
+    RunMeta,
+)
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
 from rotorjax.dynamics.system import build_system
-from rotorjax.io.results import CHANNEL_DIMS, ResultWriter, RunUpResult, read_attrs, read_checkpoint
 from rotorjax.model.floating_ring import check_contact, contact_message
 
 
 class RunUpError(RuntimeError):
-    """A run-up could not start or continue (e.g. a resume file from another model)."""
+    """A run-up could not start or continue (e.g. a resume of another model's run)."""
+
+
+class RunUpInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run-up: the recorder holds status ``interrupted``; ``message``
+    says where it stopped."""
+
+    def __init__(self, message: str, t: float):
+        super().__init__(message)
+        self.message, self.t = message, t
 
 
 MAX_LISTED_LEAF_SIZE = 64
@@ -82,138 +100,176 @@ def sample_grid(profile: AbstractSpeedProfile, t_end: float, settings: SolverSet
     return n_segments, segment, n_per_segment
 
 
-def run_up(
+@dataclass(frozen=True)
+class RunOutcome:
+    """How a run ended: ``status`` (``"ok"`` or why it stopped), ``info`` (message, steps,
+    wall time), ``final_state`` (the scaled ODE state at the last committed segment)."""
+
+    status: str
+    info: dict
+    final_state: np.ndarray
+    meta: RunMeta
+
+
+def run_meta(model, profile, settings, coupling, t_end) -> RunMeta:
+    """The description a recorder stores (and a resume must match) and the channel labels."""
+    return RunMeta(
+        attrs={"model": describe_pytree(model),
+               "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
+               "solver": settings.as_dict(), "coupling": coupling, "t_end": t_end},
+        probes=tuple(model.probe_names), bearings=tuple(model.bearing_names),
+        housing_probes=tuple(model.housing.probe_names) if coupling == "coupled" else (),
+        clearance_inner=tuple(float(b.inner.clearance) for b in model.bearings),
+        clearance_outer=tuple(float(b.outer.clearance) for b in model.bearings))
+
+
+def check_t_end(t_end) -> float:
+    t_end = float(t_end)
+    if not (math.isfinite(t_end) and t_end > 0):
+        raise ValueError(f"t_end must be a finite time > 0 s, got {t_end}")
+    return t_end
+
+
+def simulate(
     model,
     profile: AbstractSpeedProfile | None = None,
     *,
+    recorder: Recorder | None = None,
     coupling: str = "rigid",
     settings: SolverSettings | None = None,
     t_end: float | None = None,
-    out: str | Path | None = None,
-    resume: str | Path | None = None,
     progress: bool = True,
-) -> RunUpResult:
-    """Simulate a run-up of ``model`` under the speed ``profile`` (default 0 -> 3500 Hz in 10 s).
+    where: str = "the recorder",
+) -> RunOutcome:
+    """Simulate a run-up of ``model`` into ``recorder`` (default: a new MemoryRecorder).
 
-    Args:
-        model: a :class:`rotorjax.Turbocharger`.
-        profile: rotor speed over time; ``t_end`` defaults to its duration.
-        coupling: ``"rigid"`` bearing shells or ``"coupled"`` with the model's housing.
-        settings: solver, tolerances, segment length, output rate.
-        out: HDF5 file written segment by segment (optional).
-        resume: an interrupted run's file to continue (it is appended to in place).
-        progress: show a progress bar over simulated time and rotor speed.
-
-    Returns a :class:`RunUpResult`; ``result.status`` is ``"ok"`` for a complete run,
-    otherwise the reason it stopped (``"contact"``, ``"max_steps"``,
-    ``"step_size_collapse"``) with everything computed up to there kept.
+    Continues the run the recorder holds, if any (it must be the same run: model,
+    profile, solver, coupling and t_end; and running or interrupted, not stopped).
+    Ctrl-C records status ``interrupted`` and raises :class:`RunUpInterrupted`; a failed
+    write (:class:`rotorjax.dynamics.recorder.RecorderError`) propagates, everything
+    committed before it kept. ``where`` names the recorder in messages (e.g. its file).
     """
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
-    t_end = float(profile.t_end if t_end is None else t_end)
-    if t_end <= 0:
-        raise ValueError(f"t_end must be positive, got {t_end}")
+    recorder = MemoryRecorder() if recorder is None else recorder
+    t_end = check_t_end(profile.t_end if t_end is None else t_end)
     system = build_system(model, coupling)
     n_segments, segment, n_per_segment = sample_grid(profile, t_end, settings)
-    attrs = {
-        "model": describe_pytree(model),
-        "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
-        "solver": settings.as_dict(),
-        "coupling": coupling,
-        "t_end": t_end,
-    }
-    probes = list(model.probe_names)
-    bearings = list(model.bearing_names)
-    clearance_inner = [float(b.inner.clearance) for b in model.bearings]
-    clearance_outer = [float(b.outer.clearance) for b in model.bearings]
-    housing_probes = list(model.housing.probe_names) if coupling == "coupled" else []
+    meta = run_meta(model, profile, settings, coupling, t_end)
 
-    start_segment, y0, stats = 0, system.initial_state(), {"num_steps": 0, "num_rejected": 0}
-    path = Path(resume) if resume is not None else (Path(out) if out is not None else None)
-    first_channels = None
-    if resume is not None:
-        stored = read_attrs(resume)
-        for key in ("model", "profile", "solver", "coupling", "t_end"):
-            if _canonical(stored.get(key)) != _canonical(attrs[key]):
-                raise RunUpError(f"cannot resume {resume}: its {key!r} differs from this run's")
-        checkpoint = read_checkpoint(resume)
-        if checkpoint is None:
-            raise RunUpError(f"cannot resume {resume}: it holds no finished segment")
-        start_segment = int(checkpoint["segment"]) + 1
-        y0 = jnp.asarray(checkpoint["state"])
-        stats = {"num_steps": int(checkpoint["num_steps"]),
-                 "num_rejected": int(checkpoint["num_rejected"])}
-        writer = ResultWriter.reopen(resume)
+    stored = recorder.start(meta)
+    if stored is None:
+        y0 = system.initial_state()
+        checkpoint = Checkpoint(-1, np.asarray(y0))
+        first = jax.tree_util.tree_map(lambda a: np.asarray(a)[None],
+                                       system.channels(0.0, y0, profile))
+        recorder.append(np.zeros(1), first, checkpoint)
     else:
-        writer = None
-        if path is not None:
-            writer = ResultWriter(path, probes=probes, bearings=bearings,
-                                  clearance_inner=clearance_inner,
-                                  clearance_outer=clearance_outer, attrs=attrs,
-                                  housing_probes=housing_probes)
-        first_channels = jax.tree_util.tree_map(
-            lambda a: np.asarray(a)[None], system.channels(0.0, y0, profile))
-        if writer is not None:
-            writer.append(np.zeros(1), first_channels, _checkpoint(-1, y0, stats))
+        checkpoint = _continue_from(stored, meta, where)
+        y0 = jnp.asarray(checkpoint.state)
+    stats = {"num_steps": checkpoint.num_steps, "num_rejected": checkpoint.num_rejected}
 
-    pieces_t, pieces = ([np.zeros(1)], [first_channels]) if first_channels is not None else ([], [])
     status, message = "ok", ""
     wall_start = time.perf_counter()
-    bar = tqdm(total=n_segments, initial=start_segment, disable=not progress,
+    bar = tqdm(total=n_segments, initial=checkpoint.segment + 1, disable=not progress,
                unit="seg", desc="run-up", dynamic_ncols=True)
-    for k in range(start_segment, n_segments):
-        t0, t1 = k * segment, (k + 1) * segment
-        ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
-        ts[-1] = t1
-        sol = solve_window(system, profile, y0, t0, t1, jnp.asarray(ts), settings)
-        stats["num_steps"] += int(sol.num_steps)
-        stats["num_rejected"] += int(sol.num_rejected_steps)
-        status = _status(sol.result)
-        valid = np.isfinite(np.asarray(sol.ts))
-        channels = jax.tree_util.tree_map(lambda a, v=valid: np.asarray(a)[v], sol.channels)
-        seg_t = np.asarray(sol.ts)[valid]
-        y0 = sol.y_end
-        pieces_t.append(seg_t)
-        pieces.append(channels)
-        if writer is not None:
-            writer.append(seg_t, channels, _checkpoint(k, y0, stats))
-        speed_now = float(profile.speed_hz(float(sol.t_end)))
-        bar.update(1)
-        bar.set_postfix(t=f"{float(sol.t_end):.3f}s", speed=f"{speed_now:.0f}Hz")
-        if status != "ok":
-            message = _stop_message(status, system, profile, sol, bearings)
-            break
+    try:
+        for k in range(checkpoint.segment + 1, n_segments):
+            t0, t1 = k * segment, (k + 1) * segment
+            ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
+            ts[-1] = t1
+            sol = solve_window(system, profile, y0, t0, t1, jnp.asarray(ts), settings)
+            stats["num_steps"] += int(sol.num_steps)
+            stats["num_rejected"] += int(sol.num_rejected_steps)
+            status = _status(sol.result)
+            seg_t, y_end, t_stop = np.asarray(sol.ts), np.asarray(sol.y_end), float(sol.t_end)
+            channels = {n: np.asarray(v) for n, v in sol.channels.items()}
+            keep = np.isfinite(seg_t)  # the samples the solve reached
+            bad = np.flatnonzero(keep & ~_finite_rows(channels, len(seg_t)))
+            if bad.size or not _finite_state(system, profile, t_stop, y_end, status):
+                status = "non_finite"
+                if bad.size:
+                    t_stop = float(seg_t[bad[0]])
+                    keep &= seg_t < t_stop
+                if not np.isfinite(y_end).all():  # keep the last finite state, never NaN
+                    y_end = np.asarray(y0)
+            seg_t = seg_t[keep]
+            channels = {n: v[keep] for n, v in channels.items()}
+            recorder.append(seg_t, channels, Checkpoint(k, y_end, **stats))
+            checkpoint = Checkpoint(k, y_end, **stats)  # committed
+            y0 = jnp.asarray(y_end)
+            bar.update(1)
+            bar.set_postfix(t=f"{t_stop:.3f}s", speed=f"{float(profile.speed_hz(t_stop)):.0f}Hz")
+            if status != "ok":
+                message = _stop_message(status, system, profile, sol, meta.bearings, t_stop)
+                break
+    except KeyboardInterrupt:
+        bar.close()
+        t = (checkpoint.segment + 1) * segment
+        message = (f"run-up interrupted at t = {t:.6f} s, rotor speed "
+                   f"{float(profile.speed_hz(t)):.1f} Hz ({checkpoint.segment + 1} of "
+                   f"{n_segments} segments kept in {where})")
+        kept = {"num_steps": checkpoint.num_steps, "num_rejected": checkpoint.num_rejected}
+        recorder.finish("interrupted", _info("interrupted", message, wall_start, kept))
+        raise RunUpInterrupted(message, t) from None
     bar.close()
-    wall = time.perf_counter() - wall_start
-    run_info = {"status": status, "message": message, "wall_time_s": wall, **stats}
-    if writer is not None:
-        writer.finish(status, {"run_info": run_info})
-        result = RunUpResult.load(path)
-    else:
-        result = RunUpResult.from_arrays(
-            np.concatenate(pieces_t),
-            {name: np.concatenate([p[name] for p in pieces]) for name in CHANNEL_DIMS},
-            probes=probes, bearings=bearings, housing_probes=housing_probes,
-            clearance_inner=clearance_inner, clearance_outer=clearance_outer,
-            attrs={**attrs, "status": status, "run_info": run_info,
-                   "rotorjax_version": __version__},
-            final_state=y0,
-        )
-    if message and progress:
-        print(message)
-    return result
+    info = _info(status, message, wall_start, stats)
+    recorder.finish(status, info)
+    return RunOutcome(status, info, np.asarray(checkpoint.state), meta)
+
+
+def _info(status, message, wall_start, stats):
+    return {"status": status, "message": message,
+            "wall_time_s": time.perf_counter() - wall_start, **stats}
+
+
+def _finite_rows(channels, n) -> np.ndarray:
+    """Per sample: every channel finite."""
+    return np.all([np.isfinite(v.reshape(n, -1)).all(axis=1) for v in channels.values()], axis=0)
+
+
+def _finite_state(system, profile, t, y, status) -> bool:
+    """The end state is finite and, after a solver failure, so is the vector field there
+    (a NaN field makes the controller reject every step: max steps or dt collapse)."""
+    if not np.isfinite(y).all():
+        return False
+    if status in ("ok", "contact"):
+        return True
+    return bool(np.isfinite(np.asarray(system.vector_field(t, jnp.asarray(y), profile))).all())
+
+
+def _continue_from(stored, meta, where) -> Checkpoint:
+    """The checkpoint to continue from; a different or stopped run is refused."""
+    for key in ("model", "profile", "solver", "coupling", "t_end"):
+        mine, theirs = meta.attrs[key], stored.attrs.get(key)
+        if _canonical(mine) != _canonical(theirs):
+            detail = f" ({theirs!r} there, {mine!r} here)" if key in ("coupling", "t_end") \
+                else f" ({_first_difference(theirs, mine)})"
+            raise RunUpError(f"cannot resume {where}: its {key} differs from this run's{detail}")
+    if stored.status in STOPPED:
+        reason = stored.message or f"status {stored.status}"
+        raise RunUpError(f"cannot resume {where}: that run stopped early and stays stopped "
+                         f"({reason}); start a new run instead")
+    if stored.status not in (*CONTINUABLE, "ok"):
+        raise RunUpError(f"cannot resume {where}: unknown status {stored.status!r}")
+    if stored.checkpoint is None:
+        raise RunUpError(f"cannot resume {where}: it holds no committed segment")
+    return stored.checkpoint
+
+
+def _first_difference(theirs, mine) -> str:
+    if isinstance(theirs, dict) and isinstance(mine, dict):
+        for key in sorted(set(theirs) | set(mine)):
+            if _canonical(theirs.get(key)) != _canonical(mine.get(key)):
+                return f"first at {key}"
+    return "values differ"
 
 
 def _canonical(value):
     return json.dumps(value, sort_keys=True)
 
 
-def _checkpoint(segment, y, stats):
-    return {"segment": segment, "state": np.asarray(y), **stats}
-
-
-def _stop_message(status, system, profile, sol, bearing_names):
-    t = float(sol.t_end)
+def _stop_message(status, system, profile, sol, bearing_names, t):
     speed = float(profile.speed_hz(t))
     where = f"at t = {t:.6f} s, rotor speed {speed:.1f} Hz"
     if status == "contact":
@@ -228,6 +284,8 @@ def _stop_message(status, system, profile, sol, bearing_names):
                     bearing, flags, time=t, speed_hz=speed, eccentricity_inner=eps_i,
                     eccentricity_outer=eps_o, bearing_name=f"{bearing_names[i]} bearing"))
         return "run-up stopped by film contact: " + "; ".join(messages)
+    if status == "non_finite":
+        return f"run-up stopped: the state became non-finite (NaN or inf) {where}"
     if status == "max_steps":
         return f"run-up stopped: maximum number of steps per segment reached {where}"
     if status == "step_size_collapse":

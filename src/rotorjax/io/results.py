@@ -1,9 +1,17 @@
 """Run-up results: a labelled ``xarray.Dataset`` and its HDF5 file.
 
 The schema is documented in docs/results.md. A run-up writes its file segment by
-segment (``ResultWriter.append``) so that an interrupted run keeps what it has
-computed; the file also holds the solver state at the end of the last finished
-segment, from which ``run_up(..., resume=path)`` continues.
+segment (:class:`HDF5Recorder`, the file recorder of :mod:`rotorjax.dynamics.recorder`)
+so that an interrupted run keeps what it has computed; the file also holds the solver
+state at the end of the last committed segment, from which
+``run_up(..., resume=path)`` continues.
+
+Atomic segments: each append writes the samples and a new checkpoint group, flushes and
+closes the file, and only then writes the commit marker (the root attribute
+``committed`` = [samples, checkpoint number]) in a second flushed write. A process
+killed inside an append leaves rows beyond the marker and an orphan checkpoint; loading
+ignores them and the next append writes over them, so a file always reads as its last
+committed segment. A failed write (disk full) raises :class:`ResultWriteError` at once.
 """
 
 import json
@@ -15,114 +23,186 @@ import numpy as np
 import xarray as xr
 
 from rotorjax._version import __version__
+from rotorjax.dynamics.recorder import (
+    CHANNEL_DIMS,
+    DIRECTIONS,
+    Checkpoint,
+    RecorderError,
+    StoredRun,
+    check_segment,
+)
+from rotorjax.io.lock import OutputLock
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the commit marker and numbered checkpoints; 1 still loads
+DIRECTIONS = list(DIRECTIONS)
+COMMITTED = "committed"
 
-# Sampled channels and their dimensions after "time" (see docs/results.md).
-CHANNEL_DIMS = {
-    "speed_hz": (),
-    "rotation_angle": (),
-    "probe_disp": ("probe", "axis"),
-    "journal_disp": ("bearing", "axis"),
-    "ring_disp": ("bearing", "axis"),
-    "shell_disp": ("bearing", "axis"),
-    "ring_speed_hz": ("bearing",),
-    "eccentricity_inner": ("bearing",),
-    "eccentricity_outer": ("bearing",),
-    "shell_force": ("bearing", "axis"),
-    "housing_probe_disp": ("housing_probe", "direction"),
-}
-DIRECTIONS = ["x", "y", "z"]
+
+class ResultFileError(ValueError):
+    """A file that is not a readable run-up result (garbage, truncated, another schema)."""
+
+
+class ResultWriteError(RecorderError):
+    """Writing a segment failed (e.g. disk full); the committed segments before it stay."""
+
+
+def _open(path, mode="r"):
+    """``h5py.File``; an unreadable file raises ResultFileError naming it."""
+    try:
+        return h5py.File(path, mode)
+    except FileNotFoundError:
+        raise ResultFileError(f"{path}: no such result file") from None
+    except OSError as error:
+        if mode != "r" and isinstance(error, PermissionError):
+            raise ResultWriteError(f"cannot write {path}: {error}") from error
+        raise ResultFileError(f"{path}: not a readable run-up result file (not HDF5, "
+                              f"truncated or damaged: {error})") from None
+
+
+def _committed(f, path):
+    """``(samples, checkpoint number)`` committed in an open file (schema 1: all rows)."""
+    if "samples" not in f or "time" not in f["samples"]:
+        raise ResultFileError(f"{path}: not a run-up result file (no /samples/time)")
+    if COMMITTED in f.attrs:
+        n, number = (int(v) for v in np.asarray(f.attrs[COMMITTED]))
+    else:  # schema 1: every row counts, and every channel has one length
+        n, number = f["samples"]["time"].shape[0], None
+        lengths = {data.shape[0] for data in f["samples"].values()}
+        if len(lengths) > 1:
+            raise ResultFileError(f"{path}: truncated: channel lengths differ "
+                                  f"{sorted(lengths)}")
+    for name, data in f["samples"].items():
+        if data.shape[0] < n:
+            raise ResultFileError(f"{path}: truncated: {name} has {data.shape[0]} rows, "
+                                  f"{n} are committed")
+    return n, number
+
+
+def _checkpoint_group(f, number):
+    if number is None:
+        return f.get("checkpoint")
+    return f.get(f"checkpoints/{number}")
+
+
+def _write_attr(f, key, value):
+    f.attrs[key] = value if isinstance(value, str) else json.dumps(value)
 
 
 class ResultWriter:
-    """Append-only HDF5 writer of a run-up, one call per finished segment.
+    """Append-only HDF5 writer of a run-up, one atomic call per finished segment.
 
     The file layout: group ``/samples`` with one resizable dataset per channel
-    (first axis time), group ``/checkpoint`` with the state vector, time and step
-    size after the last appended segment, and attributes with the coordinates,
-    the model and solver description and the package version.
+    (first axis time), group ``/checkpoints/<n>`` with the state vector and step counts
+    after the committed segment, the commit marker ``committed`` and attributes with the
+    coordinates, the model and solver description and the package version.
     """
 
     def __init__(self, path, *, probes, bearings, clearance_inner, clearance_outer, attrs,
                  housing_probes=()):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         tmp = self.path.with_suffix(self.path.suffix + ".tmp")
-        with h5py.File(tmp, "w") as f:
-            f.attrs["schema_version"] = SCHEMA_VERSION
-            f.attrs["rotorjax_version"] = __version__
-            f.attrs["probes"] = json.dumps(list(probes))
-            f.attrs["bearings"] = json.dumps(list(bearings))
-            f.attrs["housing_probes"] = json.dumps(list(housing_probes))
-            f.attrs["status"] = "running"
-            for key, value in attrs.items():
-                f.attrs[key] = value if isinstance(value, str) else json.dumps(value)
-            f["clearance_inner"] = np.asarray(clearance_inner, dtype=float)
-            f["clearance_outer"] = np.asarray(clearance_outer, dtype=float)
-            sizes = {"probe": len(probes), "bearing": len(bearings), "axis": 2,
-                     "housing_probe": len(housing_probes), "direction": len(DIRECTIONS)}
-            samples = f.create_group("samples")
-            samples.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8", chunks=True)
-            for name, dims in CHANNEL_DIMS.items():
-                shape = tuple(sizes[d] for d in dims)
-                samples.create_dataset(
-                    name, shape=(0, *shape), maxshape=(None, *shape), dtype="f8", chunks=True
-                )
-        os.replace(tmp, self.path)
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with h5py.File(tmp, "w") as f:
+                f.attrs["schema_version"] = SCHEMA_VERSION
+                f.attrs["rotorjax_version"] = __version__
+                f.attrs["probes"] = json.dumps(list(probes))
+                f.attrs["bearings"] = json.dumps(list(bearings))
+                f.attrs["housing_probes"] = json.dumps(list(housing_probes))
+                f.attrs["status"] = "running"
+                for key, value in attrs.items():
+                    _write_attr(f, key, value)
+                f["clearance_inner"] = np.asarray(clearance_inner, dtype=float)
+                f["clearance_outer"] = np.asarray(clearance_outer, dtype=float)
+                sizes = {"probe": len(probes), "bearing": len(bearings), "axis": 2,
+                         "housing_probe": len(housing_probes), "direction": len(DIRECTIONS)}
+                samples = f.create_group("samples")
+                samples.create_dataset("time", shape=(0,), maxshape=(None,), dtype="f8",
+                                       chunks=True)
+                for name, dims in CHANNEL_DIMS.items():
+                    shape = tuple(sizes[d] for d in dims)
+                    samples.create_dataset(name, shape=(0, *shape), maxshape=(None, *shape),
+                                           dtype="f8", chunks=True)
+                f.create_group("checkpoints")
+                f.attrs[COMMITTED] = np.array([0, -1], dtype=np.int64)
+                f.flush()
+            os.replace(tmp, self.path)
+        except OSError as error:
+            raise ResultWriteError(f"cannot create {self.path}: {error}") from error
 
     @classmethod
     def reopen(cls, path):
         """Continue writing an existing file (for resume)."""
         self = cls.__new__(cls)
         self.path = Path(path)
+        with _open(self.path) as f:
+            _committed(f, self.path)
         return self
 
     def append(self, time, channels, checkpoint):
-        """Append one segment's samples and record the checkpoint after it.
+        """Append one segment's samples and the checkpoint after it, then commit them.
 
         Every channel is checked before anything is written, so a bad call leaves the
-        file as it was.
+        file as it was; a write error raises ResultWriteError with the file still at
+        its last committed segment.
         """
-        missing = [name for name in CHANNEL_DIMS if name not in channels]
-        if missing:
-            raise KeyError(f"segment lacks channels {missing}")
-        lengths = {len(np.asarray(channels[name])) for name in CHANNEL_DIMS}
-        if lengths != {len(time)}:
-            raise ValueError(f"channel lengths {sorted(lengths)} differ from {len(time)} times")
-        with h5py.File(self.path, "a") as f:
-            samples = f["samples"]
-            n_old = samples["time"].shape[0]
-            n_new = n_old + len(time)
-            samples["time"].resize((n_new,))
-            samples["time"][n_old:] = np.asarray(time)
-            for name in CHANNEL_DIMS:
-                data = np.asarray(channels[name])
-                samples[name].resize((n_new, *data.shape[1:]))
-                samples[name][n_old:] = data
-            if "checkpoint" in f:
-                del f["checkpoint"]
-            group = f.create_group("checkpoint")
-            for key, value in checkpoint.items():
-                group[key] = np.asarray(value)
+        check_segment(time, channels)
+        checkpoint = checkpoint.as_arrays() if isinstance(checkpoint, Checkpoint) else checkpoint
+        try:
+            with _open(self.path, "a") as f:
+                n_old, number = _committed(f, self.path)
+                number = -1 if number is None else number
+                samples = f["samples"]
+                n_new = n_old + len(time)
+                for name, data in (("time", np.asarray(time)),
+                                   *((n, np.asarray(channels[n])) for n in CHANNEL_DIMS)):
+                    samples[name].resize((n_new, *data.shape[1:]))  # cuts a torn tail too
+                    samples[name][n_old:] = data
+                checkpoints = f.require_group("checkpoints")
+                if str(number + 1) in checkpoints:  # orphan of a torn append
+                    del checkpoints[str(number + 1)]
+                group = checkpoints.create_group(str(number + 1))
+                for key, value in checkpoint.items():
+                    group[key] = np.asarray(value)
+                f.flush()
+            with _open(self.path, "a") as f:  # the commit marker, written last
+                f.attrs[COMMITTED] = np.array([n_new, number + 1], dtype=np.int64)
+                f.flush()
+                for old in [k for k in f["checkpoints"] if k != str(number + 1)]:
+                    del f["checkpoints"][old]
+                if "checkpoint" in f:  # schema 1
+                    del f["checkpoint"]
+                f.flush()
+        except OSError as error:
+            segment = checkpoint.get("segment")
+            which = f"segment {int(segment)}" if segment is not None else "a segment"
+            raise ResultWriteError(f"cannot write {which} to {self.path}: {error}; the "
+                                   "segments committed before it are kept") from error
 
     def finish(self, status, extra_attrs=None):
-        with h5py.File(self.path, "a") as f:
-            f.attrs["status"] = status
-            for key, value in (extra_attrs or {}).items():
-                f.attrs[key] = value if isinstance(value, str) else json.dumps(value)
+        try:
+            with _open(self.path, "a") as f:
+                f.attrs["status"] = status
+                for key, value in (extra_attrs or {}).items():
+                    _write_attr(f, key, value)
+                f.flush()
+        except OSError as error:
+            raise ResultWriteError(f"cannot record status {status!r} in {self.path}: "
+                                   f"{error}") from error
 
 
 def read_checkpoint(path):
-    """The checkpoint (state, time, step size, ...) after the last finished segment."""
-    with h5py.File(path, "r") as f:
-        if "checkpoint" not in f:
+    """The checkpoint (state, segment, step counts) after the last committed segment."""
+    with _open(path) as f:
+        _, number = _committed(f, path)
+        group = _checkpoint_group(f, number)
+        if group is None:
             return None
-        return {key: np.asarray(f["checkpoint"][key]) for key in f["checkpoint"]}
+        return {key: np.asarray(group[key]) for key in group}
 
 
 def read_attrs(path):
-    with h5py.File(path, "r") as f:
+    with _open(path) as f:
         return {key: _decode_attr(value) for key, value in f.attrs.items()}
 
 
@@ -134,7 +214,55 @@ def _decode_attr(value):
             return json.loads(value)
         except json.JSONDecodeError:
             return value
+    if isinstance(value, np.ndarray):
+        return value.tolist()
     return value.item() if isinstance(value, np.generic) else value
+
+
+class HDF5Recorder:
+    """The run-up recorder (:class:`rotorjax.dynamics.recorder.Recorder`) of one HDF5 file.
+
+    ``resume=False`` creates the file (replacing one there); ``resume=True`` continues
+    the run in it. The file is locked (``<file>.lock``) from ``start`` to ``close``.
+    """
+
+    def __init__(self, path, *, resume=False):
+        self.path = Path(path)
+        self.resume = resume
+        self.writer = None
+        self._lock = OutputLock(self.path.with_name(self.path.name + ".lock"), str(self.path))
+
+    def start(self, meta):
+        if self.resume and not self.path.is_file():
+            raise ResultFileError(f"nothing to resume: {self.path} does not exist")
+        try:
+            self._lock.acquire()
+        except OSError as error:
+            raise ResultWriteError(f"cannot lock {self.path}: {error}") from error
+        if self.resume:
+            self.writer = ResultWriter.reopen(self.path)
+            attrs = read_attrs(self.path)
+            checkpoint = read_checkpoint(self.path)
+            run_info = attrs.get("run_info")
+            message = run_info.get("message", "") if isinstance(run_info, dict) else ""
+            if checkpoint is not None and "segment" not in checkpoint:
+                checkpoint = None
+            return StoredRun(attrs, str(attrs.get("status", "unknown")), message,
+                             None if checkpoint is None else Checkpoint.from_arrays(checkpoint))
+        self.writer = ResultWriter(
+            self.path, probes=meta.probes, bearings=meta.bearings,
+            housing_probes=meta.housing_probes, clearance_inner=meta.clearance_inner,
+            clearance_outer=meta.clearance_outer, attrs=meta.attrs)
+        return None
+
+    def append(self, time, channels, checkpoint):
+        self.writer.append(time, channels, checkpoint)
+
+    def finish(self, status, info):
+        self.writer.finish(status, {"run_info": info})
+
+    def close(self):
+        self._lock.release()
 
 
 class RunUpResult:
@@ -191,28 +319,51 @@ class RunUpResult:
                       for k, v in attrs.items()}
         return cls(xr.Dataset(data_vars, coords=coords, attrs=flat_attrs))
 
+    @classmethod
+    def from_memory(cls, recorder, outcome):
+        """From a :class:`rotorjax.dynamics.recorder.MemoryRecorder` and the run's outcome."""
+        meta = outcome.meta
+        return cls.from_arrays(
+            recorder.time, recorder.channels, probes=meta.probes, bearings=meta.bearings,
+            housing_probes=meta.housing_probes, clearance_inner=meta.clearance_inner,
+            clearance_outer=meta.clearance_outer,
+            attrs={**meta.attrs, "status": outcome.status, "run_info": outcome.info,
+                   "rotorjax_version": __version__},
+            final_state=outcome.final_state)
+
     def attr(self, name):
         """An attribute, decoded from JSON where it was stored as JSON."""
         return _decode_attr(self.data.attrs[name])
 
     @classmethod
     def load(cls, path):
+        """Read a result file: its committed samples (a torn last append is left out)."""
         attrs = read_attrs(path)
-        with h5py.File(path, "r") as f:
-            samples = f["samples"]
-            time = np.asarray(samples["time"])
-            channels = {name: np.asarray(samples[name]) for name in CHANNEL_DIMS
-                        if name in samples}
-            clearance_inner = np.asarray(f["clearance_inner"])
-            clearance_outer = np.asarray(f["clearance_outer"])
+        attrs.pop(COMMITTED, None)
+        with _open(path) as f:
+            n, _ = _committed(f, path)
+            try:
+                samples = f["samples"]
+                time = np.asarray(samples["time"][:n])
+                channels = {name: np.asarray(samples[name][:n]) for name in CHANNEL_DIMS
+                            if name in samples}
+                clearance_inner = np.asarray(f["clearance_inner"])
+                clearance_outer = np.asarray(f["clearance_outer"])
+                probes, bearings = attrs.pop("probes"), attrs.pop("bearings")
+            except KeyError as error:
+                raise ResultFileError(f"{path}: not a complete run-up result file "
+                                      f"({error})") from None
         checkpoint = read_checkpoint(path)
-        probes, bearings = attrs.pop("probes"), attrs.pop("bearings")
         housing_probes = attrs.pop("housing_probes", [])
-        return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
-                               housing_probes=housing_probes,
-                               clearance_inner=clearance_inner,
-                               clearance_outer=clearance_outer, attrs=attrs,
-                               final_state=None if checkpoint is None else checkpoint.get("state"))
+        try:
+            return cls.from_arrays(time, channels, probes=probes, bearings=bearings,
+                                   housing_probes=housing_probes,
+                                   clearance_inner=clearance_inner,
+                                   clearance_outer=clearance_outer, attrs=attrs,
+                                   final_state=None if checkpoint is None
+                                   else checkpoint.get("state"))
+        except ValueError as error:  # shapes that do not match the labels
+            raise ResultFileError(f"{path}: inconsistent result file ({error})") from None
 
     def save(self, path):
         """Write a complete result file (same layout as a run-up writes)."""
