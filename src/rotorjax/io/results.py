@@ -78,6 +78,34 @@ def _committed(f, path):
     return n, number
 
 
+METADATA_MARGIN_BYTES = 256 * 1024
+
+
+def _check_space(path, samples, n_old, n_new, checkpoint):
+    """Room on the disk (and under the file-size limit) for the chunks a segment adds.
+
+    HDF5 cannot recover from a write that fails for want of space (its dirty metadata
+    then fails every later close, up to a crash), so a segment that may not fit is
+    refused before anything is written: ``OSError(ENOSPC)``.
+    """
+    import errno
+    import math
+    import resource
+
+    needed = METADATA_MARGIN_BYTES + sum(np.asarray(v).nbytes for v in checkpoint.values())
+    for data in samples.values():
+        rows = data.chunks[0] if data.chunks else 1
+        chunk_bytes = data.dtype.itemsize * math.prod(data.chunks or data.shape[1:] or (1,))
+        needed += (math.ceil(n_new / rows) - math.ceil(n_old / rows)) * chunk_bytes
+    stat = os.statvfs(path.parent)
+    free = stat.f_bavail * stat.f_frsize
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    room = free if limit == resource.RLIM_INFINITY else min(free, limit - path.stat().st_size)
+    if needed > room:
+        raise OSError(errno.ENOSPC, f"No space left on device (a segment needs up to "
+                                    f"{needed} bytes, {max(room, 0)} are free)")
+
+
 def _checkpoint_group(f, number):
     if number is None:
         return f.get("checkpoint")
@@ -149,35 +177,45 @@ class ResultWriter:
         check_segment(time, channels)
         checkpoint = checkpoint.as_arrays() if isinstance(checkpoint, Checkpoint) else checkpoint
         try:
-            with _open(self.path, "a") as f:
-                n_old, number = _committed(f, self.path)
-                number = -1 if number is None else number
-                samples = f["samples"]
-                n_new = n_old + len(time)
-                for name, data in (("time", np.asarray(time)),
-                                   *((n, np.asarray(channels[n])) for n in CHANNEL_DIMS)):
-                    samples[name].resize((n_new, *data.shape[1:]))  # cuts a torn tail too
-                    samples[name][n_old:] = data
-                checkpoints = f.require_group("checkpoints")
-                if str(number + 1) in checkpoints:  # orphan of a torn append
-                    del checkpoints[str(number + 1)]
-                group = checkpoints.create_group(str(number + 1))
-                for key, value in checkpoint.items():
-                    group[key] = np.asarray(value)
-                f.flush()
-            with _open(self.path, "a") as f:  # the commit marker, written last
-                f.attrs[COMMITTED] = np.array([n_new, number + 1], dtype=np.int64)
-                f.flush()
-                for old in [k for k in f["checkpoints"] if k != str(number + 1)]:
-                    del f["checkpoints"][old]
-                if "checkpoint" in f:  # schema 1
-                    del f["checkpoint"]
-                f.flush()
-        except OSError as error:
+            n_new, number = self._write_segment(time, channels, checkpoint)
+            self._commit(n_new, number)
+        except (OSError, RuntimeError) as error:  # h5py reports failed writes as either
             segment = checkpoint.get("segment")
             which = f"segment {int(segment)}" if segment is not None else "a segment"
             raise ResultWriteError(f"cannot write {which} to {self.path}: {error}; the "
                                    "segments committed before it are kept") from error
+
+    def _write_segment(self, time, channels, checkpoint):
+        """Samples after the committed ones and checkpoint ``number``; not yet committed."""
+        with _open(self.path, "a") as f:
+            n_old, number = _committed(f, self.path)
+            number = 0 if number is None else number + 1
+            samples = f["samples"]
+            n_new = n_old + len(time)
+            _check_space(self.path, samples, n_old, n_new, checkpoint)
+            for name, data in (("time", np.asarray(time)),
+                               *((n, np.asarray(channels[n])) for n in CHANNEL_DIMS)):
+                samples[name].resize((n_new, *data.shape[1:]))  # cuts a torn tail too
+                samples[name][n_old:] = data
+            checkpoints = f.require_group("checkpoints")
+            if str(number) in checkpoints:  # the orphan of a torn append
+                del checkpoints[str(number)]
+            group = checkpoints.create_group(str(number))
+            for key, value in checkpoint.items():
+                group[key] = np.asarray(value)
+            f.flush()
+        return n_new, number
+
+    def _commit(self, n_samples, number):
+        """The commit marker, written last; then the older checkpoints go."""
+        with _open(self.path, "a") as f:
+            f.attrs[COMMITTED] = np.array([n_samples, number], dtype=np.int64)
+            f.flush()
+            for old in [k for k in f["checkpoints"] if k != str(number)]:
+                del f["checkpoints"][old]
+            if "checkpoint" in f:  # schema 1
+                del f["checkpoint"]
+            f.flush()
 
     def finish(self, status, extra_attrs=None):
         try:
