@@ -228,3 +228,24 @@ def jeffcott_floating_ring(p: JeffcottFloatingRing = JEFFCOTT_FLOATING_RING):
     return Turbocharger(rotor=rotor, bearings=(bearing,), bearing_names=("bearing",),
                         probe_nodes=(0, 1), probe_names=("journal", "disk"), n_modes=2,
                         gravity=p.gravity)
+
+
+JEFFCOTT_RUN_UP = (0.0, 2000.0, 10.0)
+"""``LinearRamp`` arguments of the issue-16 run-up: 0 -> 2000 Hz in 10 s."""
+JEFFCOTT_WINDOW_S = 0.068
+"""Hann STFT window of the issue-16 table [s]."""
+JEFFCOTT_REFERENCE = {
+    # speed [Hz]: (ring speed ratio, mean inner ecc., mean outer ecc., whirl [Hz], amp [C_i])
+    150.0: (0.138, 0.07, 0.20, None, None),
+    300.0: (0.144, 0.14, 0.08, None, None),
+    450.0: (0.199, 0.76, 0.30, 245.0, 0.755),
+    600.0: (0.166, 0.59, 0.32, 260.0, 0.584),
+    800.0: (0.149, 0.33, 0.22, 267.0, 0.325),
+}
+"""The table of issue 16 from an independent transient code (SciPy LSODA, short-bearing
+films) for ``jeffcott_floating_ring`` under ``JEFFCOTT_RUN_UP`` (rtol 1e-6, atol 1e-8):
+ring speed ratio median and eccentricity means over a window, inner-film whirl
+frequency and amplitude (medians of a 68 ms Hann STFT). Above 1000 Hz up to 1900 Hz:
+ring speed ratio 0.145, eccentricities 0.02-0.03, no whirl."""
+JEFFCOTT_REFERENCE_WHIRL_END_HZ = 932.0
+"""Where the inner-film whirl ends in that run-up (same source)."""
