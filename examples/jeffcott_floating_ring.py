@@ -25,7 +25,7 @@ import argparse
 from pathlib import Path
 
 import rotorjax as rj
-from rotorjax.analysis.operating_points import operating_points
+from rotorjax.analysis.operating_points import TABLE_HEADER, operating_points
 from rotorjax.presets import (
     JEFFCOTT_REFERENCE,
     JEFFCOTT_REFERENCE_WHIRL_END_HZ,
@@ -39,8 +39,7 @@ SPEEDS_HZ = (150.0, 300.0, 450.0, 600.0, 800.0, 1000.0, 1500.0, 1900.0)
 
 def reference_table() -> str:
     """The issue's numbers as a Markdown table."""
-    lines = ["| rotor speed | ring speed ratio | mean inner ecc. | mean outer ecc. | "
-             "inner-film whirl | its amplitude / C_i |", "| --- | --- | --- | --- | --- | --- |"]
+    lines = list(TABLE_HEADER)
     for speed, (ratio, ecc_i, ecc_o, whirl, amp) in JEFFCOTT_REFERENCE.items():
         whirl_text = "-" if whirl is None else f"{whirl:g} Hz ({whirl / speed:.2f}x)"
         amp_text = "-" if amp is None else f"{amp:g}"

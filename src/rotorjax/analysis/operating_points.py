@@ -30,6 +30,9 @@ from rotorjax.analysis.waterfall import as_dataset, default_window_s
 
 INNER_REGIMES = ("sub1", "sub2")
 """The inner-film whirls (conical and cylindrical)."""
+TABLE_HEADER = ["| rotor speed | ring speed ratio | mean inner ecc. | mean outer ecc. | "
+                "inner-film whirl | its amplitude / C_i |", "| --- | --- | --- | --- | --- | --- |"]
+"""The Markdown header of :meth:`OperatingPoints.table`."""
 
 
 class OperatingPoints(eqx.Module):
@@ -49,9 +52,7 @@ class OperatingPoints(eqx.Module):
 
     def table(self) -> str:
         """A Markdown table of the points and the whirl end."""
-        lines = ["| rotor speed | ring speed ratio | mean inner ecc. | mean outer ecc. | "
-                 "inner-film whirl | its amplitude / C_i |",
-                 "| --- | --- | --- | --- | --- | --- |"]
+        lines = list(TABLE_HEADER)
         for k, speed in enumerate(self.speed_hz):
             whirl = self.whirl_hz[k]
             whirl_text = "-" if np.isnan(whirl) else f"{whirl:.1f} Hz ({whirl / speed:.3f}x)"
