@@ -177,3 +177,50 @@ def test_run_up_command_coupled_records_the_housing_and_compares_with_decoupled(
 
     result = runner.invoke(app, ["compare", str(tmp_path / "nowhere"), str(out)])
     assert result.exit_code != 0 and "no summary.json" in result.output
+
+
+def test_run_up_command_contact_exits_3_with_the_message_and_a_summary(tmp_path):
+    """Film contact under --no-progress: the stop message, summary.json, exit 3; a resume
+    of the stopped run is refused (exit 2)."""
+    model = tmp_path / "heavy.toml"
+    model.write_text((Path(__file__).parents[1] / "examples" / "turbocharger.toml")
+                     .read_text().replace("gravity = 9.81", "gravity = 3000.0"))
+    out = tmp_path / "contact"
+    args = ["run-up", "--config", str(model), "--out", str(out), "--t-end", "0.2",
+            "--no-progress"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 3, result.output
+    assert "run-up stopped by film contact" in result.output and "bearing" in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "contact" and "film contact" in summary["message"]
+    resumed = runner.invoke(app, [*args, "--resume"])
+    assert resumed.exit_code == 2, resumed.output
+    assert "stopped early and stays stopped" in resumed.output.splitlines()[-1]
+    assert rotorjax.RunUpResult.load(out / "runup.h5").status == "contact"
+
+
+def test_run_up_command_interrupted_exits_130_then_resume_completes(tmp_path, monkeypatch):
+    from rotorjax.dynamics import runup as runup_module
+
+    original, calls = runup_module.solve_window, {"n": 0}
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
+    out = tmp_path / "run"
+    args = ["run-up", "--config", str(example), "--out", str(out), "--t-end", "0.2",
+            "--no-progress"]
+    monkeypatch.setattr(runup_module, "solve_window", interrupted)
+    result = runner.invoke(app, args)
+    assert result.exit_code == 130, result.output
+    assert "run-up interrupted at t = 0.100000 s" in result.output
+    assert "--resume" in result.output
+    assert rotorjax.RunUpResult.load(out / "runup.h5").status == "interrupted"
+    monkeypatch.setattr(runup_module, "solve_window", original)
+    result = runner.invoke(app, [*args, "--resume"])
+    assert result.exit_code == 0, result.output
+    assert json.loads((out / "summary.json").read_text())["status"] == "ok"

@@ -49,7 +49,7 @@ def test_example_file_is_the_passenger_car_preset():
     [
         (lambda c: c.pop("bearings"), "missing key 'bearings'"),
         (lambda c: c["bearings"][0]["inner"].pop("clearance"), r"bearings\[0\].inner"),
-        (lambda c: c["bearings"][1].update(node=99), r"node\(s\) \[99\]"),
+        (lambda c: c["bearings"][1].update(node=99), r"node\(s\) \[99\]|bearings\[1\]\.node = 99"),
         (lambda c: c["rotor"]["outer_diameters"].__setitem__(0, -1.0), "diameter"),
         (lambda c: c["bearings"][0]["outer"].update(viscosity=0.0), "viscosity"),
     ],

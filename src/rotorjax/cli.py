@@ -1,15 +1,26 @@
 """Command line interface: ``rotorjax <command>``. Each command is a thin wrapper that
-builds a model from a preset, calls the library and writes files; no physics here."""
+builds a model from a preset, calls the library and writes files; no physics here.
+
+
+Exit codes (README "Exit codes"): 0 complete, 1 results could not be written (disk full),
+2 bad input (one line "Error: ..."), 3 run stopped early (contact, max steps, step size
+collapse, non-finite state), 130 interrupted (Ctrl-C; resume with --resume)."""
 
 import json
+import math
 from pathlib import Path
 from typing import Annotated
 
 import numpy as np
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+# Plain (not rich) error output: every user error is the one line "Error: ..." after usage.
+app = typer.Typer(add_completion=False, no_args_is_help=True, rich_markup_mode=None,
+                  pretty_exceptions_enable=False,
                   help="rotorjax: differentiable nonlinear rotordynamics of turbochargers.")
+
+EXIT_WRITE_FAILED, EXIT_BAD_INPUT, EXIT_STOPPED, EXIT_INTERRUPTED = 1, 2, 3, 130
+LOCK_FILE = ".rotorjax.lock"
 
 ROTOR_PRESETS = ("passenger-car",)
 COUPLINGS = ("rigid", "decoupled", "coupled")
@@ -28,10 +39,42 @@ def main() -> None:
     """rotorjax command line."""
 
 
+def fail(message: str, code: int = EXIT_BAD_INPUT):
+    """End the command with the one line ``Error: message`` and exit ``code``."""
+    typer.echo(f"Error: {message}", err=True)
+    raise typer.Exit(code)
+
+
 def _check_preset(preset: str) -> None:
     if preset not in ROTOR_PRESETS:
-        raise typer.BadParameter(f"unknown preset {preset!r}; choose from {ROTOR_PRESETS}",
-                                 param_hint="--preset")
+        fail(f"--preset: unknown preset {preset!r}; choose from {', '.join(ROTOR_PRESETS)}")
+
+
+def _positive_finite(value, flag, unit=""):
+    if not (math.isfinite(value) and value > 0):
+        fail(f"{flag}: must be a finite number > 0{unit}, got {value}")
+
+
+def _output_folder(out: Path):
+    """``out`` as a writable folder, locked for this process (the lock is returned)."""
+    from rotorjax.io.lock import LockedError, OutputLock
+
+    _make_folder(out)
+    try:
+        return OutputLock(out / LOCK_FILE, f"--out {out}").acquire()
+    except LockedError as error:
+        fail(f"--out: {error}")
+    except OSError as error:
+        fail(f"--out: cannot write into {out}: {error.strerror or error}")
+
+
+def _make_folder(out: Path) -> None:
+    if out.exists() and not out.is_dir():
+        fail(f"--out: {out} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as error:
+        fail(f"--out: cannot create {out}: {error.strerror or error}")
 
 
 def _preset_housing():
@@ -56,11 +99,10 @@ def _turbocharger(preset: str, config: Path | None, with_housing: bool = False):
         try:
             loaded = load_model_file(config)
         except (ConfigError, OSError) as error:
-            raise typer.BadParameter(str(error), param_hint="--config") from error
+            fail(f"--config: {error}")
         if with_housing and loaded.housing is None:
-            raise typer.BadParameter(f"no housing in {config.name}: add a [housing] table "
-                                     "(see rotorjax.io.config) for --coupling decoupled or "
-                                     "coupled", param_hint="--coupling")
+            fail(f"--coupling: no housing in {config.name}: add a [housing] table (see "
+                 "rotorjax.io.config) for --coupling decoupled or coupled")
         return loaded
     from rotorjax.presets import passenger_car
 
@@ -95,54 +137,135 @@ def run_up_command(
              "e.g. for --coupling decoupled)")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
-    """Run-up 0 -> speed-max at ramp-rate: result file, figures and summary.json in --out."""
+    """Run-up 0 -> speed-max at ramp-rate: result file, figures and summary.json in --out.
+
+    Exit codes: 0 complete, 1 results could not be written, 2 bad input, 3 stopped early
+    (contact, ...), 130 interrupted (continue with --resume)."""
+    if coupling not in COUPLINGS:
+        fail(f"--coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
+    _positive_finite(speed_max, "--speed-max", " Hz")
+    _positive_finite(ramp_rate, "--ramp-rate", " Hz/s")
+    _positive_finite(rtol, "--rtol")
+    _positive_finite(atol, "--atol")
+    if t_end is not None:
+        _positive_finite(t_end, "--t-end", " s")
+    path = out / "runup.h5"
+    if resume:
+        _check_resumable(path)
+    lock = _output_folder(out)
+    try:
+        _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, solver,
+                rtol, atol, resume, progress)
+    finally:
+        lock.release()
+
+
+def _check_resumable(path):
+    """A file to resume: there, and a readable result (its run is checked at the start)."""
+    from rotorjax.io.results import ResultFileError, read_checkpoint
+
+    if not path.is_file():
+        fail(f"--resume: nothing to resume: {path} does not exist")
+    try:
+        read_checkpoint(path)
+    except ResultFileError as error:
+        fail(f"--resume: {error}")
+
+
+def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, solver, rtol,
+            atol, resume, progress):
     import time
 
     import equinox as eqx
 
     import rotorjax as rj
-    from rotorjax.analysis.subsync import classify_subsynchronous
-    from rotorjax.analysis.summary import runup_summary
+    from rotorjax.dynamics.recorder import RecorderError
+    from rotorjax.dynamics.runup import RunUpInterrupted
+    from rotorjax.io.lock import LockedError
 
-    if coupling not in COUPLINGS:
-        raise typer.BadParameter(f"choose from {COUPLINGS}", param_hint="--coupling")
-    model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
-    profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
     try:
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
-        raise typer.BadParameter(str(error), param_hint="--solver") from error
-    out.mkdir(parents=True, exist_ok=True)
-    path = out / "runup.h5"
-    if resume and not path.exists():
-        raise typer.BadParameter(f"nothing to resume: {path} does not exist", param_hint="--resume")
+        fail(f"--solver: {error}")
+    model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
+    profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
     start = time.perf_counter()
     # The decoupled approach is a rigid-shell run-up first: its model has no housing, so
     # that `--coupling decoupled --resume` reuses a finished rigid run in --out.
     solved = model if coupling == "coupled" else eqx.tree_at(
         lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
-    result = rj.run_up(solved, profile, settings=settings, t_end=t_end, progress=progress,
-                       coupling="coupled" if coupling == "coupled" else "rigid",
-                       out=None if resume else path, resume=path if resume else None)
-    subsync = classify_subsynchronous(result)
-    summary = runup_summary(result, subsync)
-    summary["coupling"] = coupling
-    if coupling != "rigid":
-        from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
-
-        response, _, resonances = housing_analysis(
-            result, housing, model.housing, subsync, coupling)
-        summary |= housing_summary(response, resonances)
-        response.plot(out / "housing_shells.png")
-        if response.probe_names:
-            response.plot(out / "housing_probes.png", kind="probes")
+    try:
+        result = rj.run_up(solved, profile, settings=settings, t_end=t_end, progress=progress,
+                           coupling="coupled" if coupling == "coupled" else "rigid",
+                           out=None if resume else path, resume=path if resume else None)
+    except RunUpInterrupted as stop:
+        typer.echo(f"{stop.message}; continue with: {_resume_command(path.parent)}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except (rj.RunUpError, LockedError) as error:
+        fail(f"--resume: {error}" if resume else str(error))
+    except RecorderError as error:
+        fail(f"{error}; free space, then continue with: {_resume_command(path.parent)}",
+             EXIT_WRITE_FAILED)
+    summary = _summary_and_figures(result, out, coupling, housing, model)
     summary["wall_time_s"] = time.perf_counter() - start
     summary["preset"] = None if config is not None else preset
-    rj.plot_runup(result, out / "runup.png")
-    subsync.plot(out / "subsynchronous.png")
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    typer.echo(f"status {summary['status']}: wrote {path}, runup.png, subsynchronous.png and "
-               f"summary.json to {out} ({summary['wall_time_s']:.0f} s)")
+    message = result.attr("run_info").get("message", "") if "run_info" in result.data.attrs \
+        else ""
+    if message and not progress:  # with progress, run_up has printed it
+        typer.echo(message)
+    typer.echo(f"status {result.status}: wrote {path}, figures and summary.json to {out} "
+               f"({summary['wall_time_s']:.0f} s)")
+    if result.status != "ok":
+        raise typer.Exit(EXIT_STOPPED)
+
+
+def _resume_command(out):
+    import shlex
+    import sys
+
+    args = [a for a in sys.argv[1:] if a != "--resume"]
+    if not args or args[0] != "run-up":  # not called as the rotorjax command (e.g. tests)
+        return f"rotorjax run-up --out {shlex.quote(str(out))} <same options> --resume"
+    return "rotorjax " + " ".join(shlex.quote(a) for a in args) + " --resume"
+
+
+def _summary_and_figures(result, out, coupling, housing, model) -> dict:
+    """summary.json's content and the figures; what exists is always summarised, also
+    when the run stopped too early for the analyses (``analysis_error`` says why)."""
+    import rotorjax as rj
+    from rotorjax.analysis.subsync import classify_subsynchronous
+    from rotorjax.analysis.summary import runup_summary
+
+    info = result.attr("run_info") if "run_info" in result.data.attrs else {}
+    try:
+        subsync = classify_subsynchronous(result)
+        summary = runup_summary(result, subsync)
+        summary["coupling"] = coupling
+        if coupling != "rigid":
+            from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
+
+            response, _, resonances = housing_analysis(
+                result, housing, model.housing, subsync, coupling)
+            summary |= housing_summary(response, resonances)
+            response.plot(out / "housing_shells.png")
+            if response.probe_names:
+                response.plot(out / "housing_probes.png", kind="probes")
+        rj.plot_runup(result, out / "runup.png")
+        subsync.plot(out / "subsynchronous.png")
+    except Exception as error:  # noqa: BLE001 -- a run too short or broken to analyse
+        data = result.data
+        speed = data["speed_hz"].values
+        summary = {
+            "rotorjax_version": rj.__version__, "status": result.status,
+            "message": info.get("message", ""), "coupling": coupling,
+            "n_samples": int(data.sizes["time"]),
+            "t_end_s": float(data["time"].values[-1]) if data.sizes["time"] else None,
+            "speed_hz_max": float(np.nanmax(speed)) if speed.size else None,
+            "n_steps": info.get("num_steps"), "n_rejected_steps": info.get("num_rejected"),
+            "analysis_error": f"{type(error).__name__}: {error}",
+        }
+    return summary
 
 
 def _housing_modes(housing, mass_kg, path) -> dict:
@@ -176,6 +299,7 @@ def modal(
     model has a housing, the housing's modes (housing_modes.png); both in modal.json."""
     import rotorjax as rj
 
+    _make_folder(out)
     model, housing, housing_mass = _turbocharger(preset, config)
     if config is None:  # the preset always has its housing; its modes need no reduction
         housing, housing_mass = _preset_housing()
@@ -188,7 +312,6 @@ def modal(
     speeds = np.unique(np.concatenate([np.linspace(0.0, max_speed_hz, n_speeds), reported]))
     result = rj.campbell(rotor, speeds, supports)
 
-    out.mkdir(parents=True, exist_ok=True)
     result.plot(out / "campbell.png")
     critical, whirl, _ = result.critical_speeds()
     rows = [int(np.flatnonzero(speeds == s)[0]) for s in reported]
@@ -237,15 +360,21 @@ def compare(
     for name, path in (("DECOUPLED", decoupled), ("COUPLED", coupled)):
         file = path / "summary.json" if path.is_dir() else path
         if not file.is_file():
-            raise typer.BadParameter(f"no summary.json at {path}", param_hint=name)
-        summaries.append(json.loads(file.read_text()))
+            fail(f"{name}: no summary.json at {path}")
+        try:
+            summary = json.loads(file.read_text())
+        except (UnicodeDecodeError, json.JSONDecodeError) as error:
+            fail(f"{name}: {file} is not a run-up summary (not JSON: {error})")
+        if not isinstance(summary, dict):
+            fail(f"{name}: {file} is not a run-up summary (not a JSON object)")
+        summaries.append(summary)
     try:
         comparison = compare_couplings(*summaries)
-    except ValueError as error:
-        raise typer.BadParameter(str(error)) from error
-    table = comparison_markdown(comparison)
+        table = comparison_markdown(comparison)
+    except (ValueError, KeyError, TypeError) as error:
+        fail(f"cannot compare {decoupled} and {coupled}: {type(error).__name__}: {error}")
     if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
+        _make_folder(out)
         (out / "comparison.json").write_text(json.dumps(comparison, indent=2))
         (out / "comparison.md").write_text(table)
     typer.echo(table)

@@ -58,8 +58,11 @@ Errors name the missing, unknown or bad key.
 """
 
 import dataclasses
+import difflib
+import math
 import numbers
 import tomllib
+import warnings
 from pathlib import Path
 from typing import NamedTuple
 
@@ -106,6 +109,183 @@ class ModelFile(NamedTuple):
     housing_mass_kg: float | None
 
 
+# --- the schema of the rotor, bearing, probe and model tables ---------------------------
+#
+# A hand-kept schema (not pydantic): the model classes already check their own
+# invariants in __check_init__, the file has five small tables, and what a schema
+# library would add (types, ranges, unknown keys, every error at once) is the ~100
+# lines below without a new dependency. Each float key has a range it must lie in
+# (physically possible) and one outside which it draws a warning (implausible, e.g. a
+# clearance given in um as metres); docs/model-files.md lists them and says why.
+
+
+class Spec(NamedTuple):
+    kind: str  # "float", "int", "bool", "str", "floats" (list), "table", "tables" (array)
+    required: bool = True
+    low: float = 0.0  # possible: low < value <= high (low_inclusive: low <= value)
+    high: float = math.inf
+    warn_high: float = math.inf  # plausible: value < warn_high
+    low_inclusive: bool = False
+
+
+_LENGTH = Spec("float", high=10.0, warn_high=1.0)  # m
+_MASS = Spec("float", high=1e4, warn_high=100.0)  # kg
+_INERTIA = Spec("float", high=1e3, warn_high=1.0)  # kg m^2
+SCHEMA = {
+    "": {"rotor": Spec("table"), "bearings": Spec("tables"), "probes": Spec("table"),
+         "model": Spec("table", False), "housing": Spec("table", False)},
+    "rotor": {"nodes": Spec("floats", low=-10.0, high=10.0, low_inclusive=True),
+              "outer_diameters": Spec("floats", high=2.0, warn_high=0.5),
+              "inner_diameters": Spec("floats", False, high=2.0, warn_high=0.5,
+                                      low_inclusive=True),
+              "material": Spec("table"), "disks": Spec("tables", False),
+              "unbalances": Spec("tables", False)},
+    "rotor.material": {"E": Spec("float", high=1e13, warn_high=1e12),
+                       "G": Spec("float", high=1e13, warn_high=1e12),
+                       "rho": Spec("float", high=1e5, warn_high=3e4)},
+    "rotor.disks": {"node": Spec("int", high=1e6, low_inclusive=True),
+                    "mass": _MASS._replace(low_inclusive=True),
+                    "Ip": _INERTIA._replace(low_inclusive=True),
+                    "Id": _INERTIA._replace(low_inclusive=True)},
+    "rotor.unbalances": {"node": Spec("int", high=1e6, low_inclusive=True),
+                         "mass_radius": Spec("float", high=1.0, warn_high=1e-3,
+                                             low_inclusive=True),
+                         "phase": Spec("float", False, low=-1e3, high=1e3)},
+    "bearings": {"name": Spec("str", False), "node": Spec("int", high=1e6, low_inclusive=True),
+                 "ring_mass": _MASS, "ring_inertia": _INERTIA, "inner": Spec("table"),
+                 "outer": Spec("table"), "semi_floating": Spec("bool", False),
+                 "contact_threshold": Spec("float", False, high=1.0)},
+    "film": {"radius": _LENGTH, "length": _LENGTH,
+             "clearance": Spec("float", high=10.0, warn_high=1e-3),
+             "viscosity": Spec("float", high=1e3, warn_high=1.0)},
+    "model": {"n_modes": Spec("int", False, low=1, high=1e6, low_inclusive=True),
+              "gravity": Spec("float", False, low=-1e5, high=1e5, warn_high=100.0,
+                              low_inclusive=True)},
+}
+
+
+class _Check:
+    """Collects every error and warning of a file (``where`` names key and table)."""
+
+    def __init__(self):
+        self.errors, self.warnings = [], []
+
+    def table(self, value, schema, where):
+        """Unknown, missing and mistyped keys of one table; returns the table or None."""
+        label = where or "the model file"
+        if not isinstance(value, dict):
+            self.errors.append(f"{label}: must be a table, got {_show(value)}")
+            return None
+        known = SCHEMA[schema]
+        for key in value:
+            if key not in known:
+                close = difflib.get_close_matches(key, list(known), n=1, cutoff=0.6)
+                hint = f"; did you mean {close[0]!r}?" if close else \
+                    f"; known keys: {', '.join(known)}"
+                kind = "table" if not where else "key"
+                self.errors.append(f"{label}: unknown {kind} {key!r}{hint}")
+        for key, spec in known.items():
+            path = f"{where}.{key}" if where else key
+            if key not in value:
+                if spec.required:
+                    self.errors.append(f"{label}: missing key {key!r}")
+                continue
+            self.value(value[key], spec, path)
+        return value
+
+    def value(self, value, spec, where):
+        if spec.kind == "tables":
+            if isinstance(value, dict):
+                self.errors.append(f"{where}: must be an array of tables ([[{where}]] or a "
+                                   f"list of inline tables), got a single table")
+            elif not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+                self.errors.append(f"{where}: must be an array of tables, got {_show(value)}")
+        elif spec.kind == "table":
+            if not isinstance(value, dict):
+                self.errors.append(f"{where}: must be a table, got {_show(value)}")
+        elif spec.kind == "str":
+            if not isinstance(value, str):
+                self.errors.append(f"{where}: must be a string, got {_show(value)}")
+        elif spec.kind == "bool":
+            if not isinstance(value, bool):
+                self.errors.append(f"{where}: must be true or false, got {_show(value)}")
+        elif spec.kind == "floats":
+            if not isinstance(value, list) or not value:
+                self.errors.append(f"{where}: must be a list of numbers, got {_show(value)}")
+            else:
+                for i, v in enumerate(value):
+                    self.number(v, spec, f"{where}[{i}]")
+        else:
+            self.number(value, spec, where)
+
+    def number(self, value, spec, where):
+        if spec.kind == "int" and (isinstance(value, bool) or not isinstance(value, int)):
+            self.errors.append(f"{where}: must be an integer, got {_show(value)}")
+            return
+        if not _is_number(value):
+            self.errors.append(f"{where}: must be a number, got {_show(value)}")
+            return
+        low_ok = value >= spec.low if spec.low_inclusive else value > spec.low
+        if not (math.isfinite(value) and low_ok and value <= spec.high):
+            low = ">=" if spec.low_inclusive else ">"
+            self.errors.append(f"{where}: must be {low} {spec.low:g} and <= {spec.high:g}, "
+                               f"got {value!r}")
+        elif abs(value) >= spec.warn_high:
+            self.warnings.append(f"{where} = {value!r} is implausibly large (>= "
+                                 f"{spec.warn_high:g}; SI units: metres, kilograms, Pa s)")
+
+
+def _show(value):
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def check_model_tables(config) -> list[str]:
+    """Every error of the rotor, bearing, probe and model tables (the housing table is
+    checked when it is built); warnings go to ``warnings.warn``. Raises ConfigError
+    listing all errors, or returns the warnings."""
+    check = _Check()
+    if check.table(config, "", "") is not None:
+        rotor = config.get("rotor")
+        if isinstance(rotor, dict) and check.table(rotor, "rotor", "rotor") is not None:
+            if "material" in rotor:
+                check.table(rotor["material"], "rotor.material", "rotor.material")
+            for name in ("disks", "unbalances"):
+                for i, item in enumerate(_tables(rotor.get(name))):
+                    check.table(item, f"rotor.{name}", f"rotor.{name}[{i}]")
+        for i, bearing in enumerate(_tables(config.get("bearings"))):
+            where = f"bearings[{i}]"
+            if check.table(bearing, "bearings", where) is None:
+                continue
+            for side in ("inner", "outer"):
+                film = bearing.get(side)
+                if isinstance(film, dict) and check.table(film, "film", f"{where}.{side}"):
+                    radius, clearance = film.get("radius"), film.get("clearance")
+                    if _is_number(radius) and _is_number(clearance) and 0 < radius <= clearance:
+                        check.errors.append(f"{where}.{side}.clearance: {clearance!r} m is not "
+                                            f"smaller than the film radius {radius!r} m")
+        probes = config.get("probes")
+        if isinstance(probes, dict):
+            for name, node in probes.items():
+                check.number(node, SCHEMA["bearings"]["node"], f"probes.{name}")
+        if isinstance(config.get("model"), dict):
+            check.table(config["model"], "model", "model")
+    if check.errors:
+        n = len(check.errors)
+        raise ConfigError(f"{n} error{'s' * (n > 1)}: " + "; ".join(check.errors))
+    for warning in check.warnings:
+        warnings.warn(warning, ConfigWarning, stacklevel=3)
+    return check.warnings
+
+
+def _tables(value):
+    return value if isinstance(value, list) else []
+
+
+class ConfigWarning(UserWarning):
+    """An implausible (but possible) value in a model file."""
+
+
 def _get(table, key, where):
     try:
         return table[key]
@@ -116,7 +296,7 @@ def _get(table, key, where):
 def _build(where, factory, kwargs):
     try:
         return factory(**kwargs)
-    except (TypeError, ValueError) as error:
+    except (TypeError, ValueError, IndexError, ArithmeticError) as error:
         raise ConfigError(f"{where}: {error}") from error
 
 
@@ -225,7 +405,7 @@ def _read_fe(table, folder):
         _count(index_base, "housing.index_base")
     try:
         return read_fe_model(path, index_base=index_base)
-    except (OSError, ValueError, KeyError) as error:
+    except (OSError, ValueError, KeyError, TypeError, EOFError) as error:
         raise ConfigError(f"housing.fe_file: cannot read {path}: {error}") from error
 
 
@@ -322,9 +502,7 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
 
     ``folder``: where relative file names (``housing.fe_file``) are resolved.
     """
-    unknown = [k for k in config if k not in TABLES]
-    if unknown:
-        raise ConfigError(f"model file: unknown table {unknown[0]!r}; tables: {', '.join(TABLES)}")
+    check_model_tables(config)
     rotor_table = _get(config, "rotor", "model file")
     material = _build("rotor.material", Material, dict(_get(rotor_table, "material", "rotor")))
     shaft = _build("rotor", Shaft, {
@@ -345,9 +523,10 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         where = f"bearings[{i}]"
         films = {side: _build(f"{where}.{side}", Film, dict(_get(table, side, where)))
                  for side in ("inner", "outer")}
+        options = {k: table[k] for k in ("semi_floating", "contact_threshold") if k in table}
         bearings.append(_build(where, FloatingRingBearing, {
             "node": _get(table, "node", where), "ring_mass": _get(table, "ring_mass", where),
-            "ring_inertia": _get(table, "ring_inertia", where), **films}))
+            "ring_inertia": _get(table, "ring_inertia", where), **films, **options}))
         names.append(str(table.get("name", f"bearing{i}")))
     probes = dict(_get(config, "probes", "model file"))
     options = config.get("model", {})
@@ -373,10 +552,17 @@ def load_model_file(path) -> ModelFile:
     """Read a model TOML file (see the module docstring); relative paths start at its folder."""
     path = Path(path)
     try:
-        config = tomllib.loads(path.read_text())
+        config = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"{path}: not a UTF-8 text file (a TOML model file is text: "
+                          f"byte {error.start} is {error.object[error.start:error.start + 1]!r})"
+                          ) from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from error
-    return model_file_from_dict(config, path.parent)
+    try:
+        return model_file_from_dict(config, path.parent)
+    except ConfigError as error:
+        raise ConfigError(f"{path.name}: {error}") from None
 
 
 def load_model(path) -> Turbocharger:

@@ -35,6 +35,7 @@ stiffened, and a shell force spreads over the bore nodes with the same weights.
 import dataclasses
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import jax.numpy as jnp
@@ -183,8 +184,16 @@ def _read_container(path):
     if path.suffix == ".npz":
         if not path.exists():
             raise ValueError(f"path: no file {path}")
-        with np.load(path) as f:
-            data = {k: f[k] for k in f.files}
+        try:
+            with open(path, "rb") as stream:
+                if stream.read(4) != b"PK\x03\x04":  # .npz files are zip archives
+                    raise ValueError(f"path: {path} is not an .npz archive (a .npz file is a "
+                                     "zip of .npy arrays, e.g. from numpy.savez)")
+            with np.load(path, allow_pickle=False) as f:
+                data = {k: f[k] for k in f.files}
+        except (EOFError, zipfile.BadZipFile, OSError) as error:
+            raise ValueError(f"path: {path} is a damaged or truncated .npz archive "
+                             f"({type(error).__name__}: {error})") from None
         missing = [k for k in ("M_row", "K_row", "shape") if k not in data]
         if missing:
             raise ValueError(f"path: {path} lacks {missing} (layout in rotorjax.io.fe_import)")
