@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 
 import rotorjax as rj
 from rotorjax.dynamics import runup as runup_module
+from rotorjax.dynamics.recorder import MemoryRecorder, RecorderError
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import build_system
@@ -118,10 +119,11 @@ def test_implicit_solvers_agree_with_scipy_radau_on_the_same_right_hand_side(set
                                atol=1e-3 * model.bearings[0].inner.clearance)
 
 
-def test_contact_stops_the_run_with_time_speed_film_and_bearing():
+def test_contact_stops_the_run_and_a_resume_of_the_stopped_run_is_refused(tmp_path):
     model = small_turbocharger(gravity=300 * GRAVITY)
+    path = tmp_path / "contact.h5"
     result = run_up(model, LinearRamp(0.0, 100.0, 1.0), settings=SETTINGS, progress=False,
-                    t_end=0.1)
+                    t_end=0.1, out=path)
     assert result.status == "contact"
     info = result.attr("run_info")
     assert "film contact" in info["message"] and "rotor speed" in info["message"]
@@ -130,15 +132,38 @@ def test_contact_stops_the_run_with_time_speed_film_and_bearing():
     assert float(last["time"]) < 0.1
     eps = np.maximum(last["eccentricity_inner"].values, last["eccentricity_outer"].values)
     assert np.all(np.isfinite(eps)) and eps.max() < 1.2
+    # A stopped run stays stopped: the resume says why and leaves the file alone.
+    n = result.data.sizes["time"]
+    with pytest.raises(rj.RunUpError, match="stopped early .*film contact"):
+        run_up(model, LinearRamp(0.0, 100.0, 1.0), settings=SETTINGS, progress=False,
+               t_end=0.1, resume=path)
+    again = rj.RunUpResult.load(path)
+    assert again.status == "contact" and again.data.sizes["time"] == n
 
 
-def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch):
+PROFILE = LinearRamp(0.0, 3500.0, 10.0)
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    """An uninterrupted 3-segment run-up into a file, the reference of the fault tests."""
     model = small_turbocharger(unbalance=1e-7)
-    profile = LinearRamp(0.0, 3500.0, 10.0)
-    full = run_up(model, profile, settings=SETTINGS, t_end=0.06, out=tmp_path / "full.h5",
-                  progress=False)
+    path = tmp_path_factory.mktemp("full") / "full.h5"
+    full = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, out=path, progress=False)
     assert full.status == "ok"
+    return model, full
 
+
+def _assert_same_run(resumed, full):
+    assert resumed.status == "ok"
+    np.testing.assert_array_equal(resumed["time"].values, full["time"].values)
+    for name in ("journal_disp", "ring_disp", "probe_disp", "ring_speed_hz"):
+        np.testing.assert_array_equal(resumed[name].values, full[name].values)
+    np.testing.assert_array_equal(resumed["final_state"].values, full["final_state"].values)
+
+
+def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch, full_run):
+    model, full = full_run
     calls = {"n": 0}
     original = runup_module.solve_window
 
@@ -149,18 +174,100 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
         return original(*args, **kwargs)
 
     monkeypatch.setattr(runup_module, "solve_window", interrupted)
-    with pytest.raises(KeyboardInterrupt):
-        run_up(model, profile, settings=SETTINGS, t_end=0.06, out=tmp_path / "part.h5",
+    with pytest.raises(KeyboardInterrupt, match=r"interrupted at t = 0.020000 s.*1 of 3 segments"):
+        run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, out=tmp_path / "part.h5",
                progress=False)
     monkeypatch.setattr(runup_module, "solve_window", original)
     partial = rj.RunUpResult.load(tmp_path / "part.h5")
+    assert partial.status == "interrupted"
     assert partial.data.sizes["time"] < full.data.sizes["time"]
-    resumed = run_up(model, profile, settings=SETTINGS, t_end=0.06, resume=tmp_path / "part.h5",
+    with pytest.raises(rj.RunUpError, match="t_end differs .*0.06 there, 0.08 here"):
+        run_up(model, PROFILE, settings=SETTINGS, t_end=0.08, resume=tmp_path / "part.h5",
+               progress=False)
+    resumed = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, resume=tmp_path / "part.h5",
                      progress=False)
-    assert resumed.status == "ok"
-    np.testing.assert_array_equal(resumed["time"].values, full["time"].values)
-    np.testing.assert_allclose(resumed["journal_disp"].values, full["journal_disp"].values,
-                               rtol=0, atol=1e-15)
+    _assert_same_run(resumed, full)
+
+
+def test_failed_write_inside_a_segment_stops_the_run_and_resume_completes_it(tmp_path,
+                                                                            monkeypatch,
+                                                                            full_run):
+    """Disk full inside the second segment's append: samples written, never committed."""
+    from rotorjax.io.results import HDF5Recorder, ResultWriteError, ResultWriter
+
+    model, full = full_run
+    solves = {"n": 0}
+    original = runup_module.solve_window
+
+    def counted(*args, **kwargs):
+        solves["n"] += 1
+        return original(*args, **kwargs)
+
+    def commit(self, n_samples, number, real=ResultWriter._commit):
+        if number == 2:
+            raise OSError(28, "No space left on device")
+        real(self, n_samples, number)
+
+    monkeypatch.setattr(runup_module, "solve_window", counted)
+    monkeypatch.setattr(ResultWriter, "_commit", commit)
+    path = tmp_path / "torn.h5"
+    recorder = HDF5Recorder(path)
+    with pytest.raises(ResultWriteError, match="segment 1 .*No space left on device"):
+        runup_module.simulate(model, PROFILE, recorder=recorder, settings=SETTINGS,
+                              t_end=0.06, progress=False)
+    recorder.close()
+    assert solves["n"] == 2  # stopped at the first failed write
+    monkeypatch.undo()
+    kept = rj.RunUpResult.load(path)
+    assert kept.status == "running" and kept.data.sizes["time"] == 1 + 10  # t = 0, segment 0
+    np.testing.assert_array_equal(kept["journal_disp"].values, full["journal_disp"].values[:11])
+    resumed = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, resume=path,
+                     progress=False)
+    _assert_same_run(resumed, full)
+
+
+class FailingRecorder(MemoryRecorder):
+    def append(self, time, channels, checkpoint):
+        if checkpoint.segment == 1:
+            raise RecorderError("injected: the store is gone")
+        super().append(time, channels, checkpoint)
+
+
+def test_a_failing_recorder_stops_the_run_and_an_in_memory_run_continues(full_run):
+    model, full = full_run
+    recorder = FailingRecorder()
+    with pytest.raises(RecorderError, match="injected"):
+        runup_module.simulate(model, PROFILE, recorder=recorder, settings=SETTINGS,
+                              t_end=0.06, progress=False)
+    assert recorder.checkpoint.segment == 0 and len(recorder.time) == 11
+    # The same recorder, now working, continues the run from its last segment.
+    recorder.__class__ = MemoryRecorder
+    outcome = runup_module.simulate(model, PROFILE, recorder=recorder, settings=SETTINGS,
+                                    t_end=0.06, progress=False)
+    assert outcome.status == "ok" and recorder.status == "ok"
+    np.testing.assert_array_equal(recorder.time, full["time"].values)
+    np.testing.assert_array_equal(recorder.channels["journal_disp"], full["journal_disp"].values)
+
+
+def test_a_non_finite_state_is_reported_with_time_and_speed(monkeypatch, full_run):
+    import equinox as eqx
+
+    model, _ = full_run
+    original = runup_module.solve_window
+
+    def nan_in_second_segment(system, profile, y0, t0, t1, ts, settings):
+        sol = original(system, profile, y0, t0, t1, ts, settings)
+        if float(t0) > 0:
+            sol = eqx.tree_at(lambda s: s.y_end, sol, jnp.full_like(sol.y_end, jnp.nan))
+        return sol
+
+    monkeypatch.setattr(runup_module, "solve_window", nan_in_second_segment)
+    result = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, progress=False)
+    assert result.status == "non_finite"
+    message = result.attr("run_info")["message"]
+    assert "non-finite" in message and "t = 0.040000 s" in message and "14.0 Hz" in message
+    assert np.isfinite(result["final_state"].values).all()
+    assert result.data.sizes["time"] == 21
 
 
 def test_resume_refuses_a_file_of_another_model(tmp_path):
@@ -168,7 +275,7 @@ def test_resume_refuses_a_file_of_another_model(tmp_path):
     run_up(model, LinearRamp(), settings=SETTINGS, t_end=0.02, out=tmp_path / "a.h5",
            progress=False)
     other = small_turbocharger(gravity=2 * GRAVITY)
-    with pytest.raises(runup_module.RunUpError, match="model"):
+    with pytest.raises(runup_module.RunUpError, match="model differs .*first at"):
         run_up(other, LinearRamp(), settings=SETTINGS, t_end=0.02, resume=tmp_path / "a.h5",
                progress=False)
 
