@@ -224,3 +224,23 @@ def test_run_up_command_interrupted_exits_130_then_resume_completes(tmp_path, mo
     result = runner.invoke(app, [*args, "--resume"])
     assert result.exit_code == 0, result.output
     assert json.loads((out / "summary.json").read_text())["status"] == "ok"
+
+
+def test_a_run_stopped_before_its_first_segment_still_gets_a_summary(tmp_path):
+    """Only the t = 0 sample (a stop inside the first segment): no analysis crash, the
+    summary of what exists."""
+    from rotorjax.cli import _summary_and_figures
+    from rotorjax.dynamics.recorder import CHANNEL_DIMS
+
+    sizes = {"probe": 1, "bearing": 2, "axis": 2, "housing_probe": 0, "direction": 3}
+    channels = {n: np.zeros((1, *(sizes[d] for d in dims))) for n, dims in CHANNEL_DIMS.items()}
+    result = rotorjax.RunUpResult.from_arrays(
+        np.zeros(1), channels, probes=["nose"], bearings=["compressor", "turbine"],
+        clearance_inner=[1e-5, 1e-5], clearance_outer=[3e-5, 3e-5],
+        attrs={"status": "contact", "run_info": {"message": "run-up stopped by film contact",
+                                                 "num_steps": 3, "num_rejected": 1}})
+    summary = _summary_and_figures(result, tmp_path, "rigid", None, None)
+    assert summary["status"] == "contact" and summary["message"].startswith("run-up stopped")
+    assert summary["n_samples"] == 1 and summary["n_steps"] == 3
+    assert "analysis_error" in summary
+    json.dumps(summary)  # writable as summary.json
