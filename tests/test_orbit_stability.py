@@ -191,3 +191,27 @@ def test_balanced_rotor_multipliers_are_the_exponentials_of_the_linearisation(je
         assert abs(complex(orbit.multipliers[match]) - np.exp(value * T)) < 1e-6
         assert float(orbit.frequencies_hz[match]) == pytest.approx(abs(value.imag) / (2 * np.pi),
                                                                    rel=1e-4, abs=1e-3)
+
+
+class _Result:
+    def __init__(self, attrs):
+        self._attrs = attrs
+
+    def attr(self, name):
+        return self._attrs.get(name)
+
+
+@pytest.mark.slow
+def test_summary_onsets_carry_their_tolerance_and_the_threshold(jeffcott):
+    import json
+
+    from rotorjax.analysis.summary import onset_tolerance, threshold_summary
+
+    solver = {"solver": "Rodas5P", "rtol": 1e-6, "atol": 1e-8, "dtmin": 1e-10}
+    assert onset_tolerance(_Result({"solver": solver})) == {
+        "solver": "Rodas5P", "rtol": 1e-6, "atol": 1e-8}
+    assert onset_tolerance(_Result({})) == {"solver": None, "rtol": None, "atol": None}
+    assert threshold_summary(None) == {"sub1_threshold": None}
+    entry = json.loads(json.dumps(threshold_summary(jeffcott[2])))["sub1_threshold"]
+    assert entry["speed_hz"] == pytest.approx(jeffcott[2].speed_hz)
+    assert entry["rtol"] == 1e-8 and entry["forward_whirl"] is True

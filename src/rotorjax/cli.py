@@ -136,6 +136,9 @@ def run_up_command(
         help="continue an interrupted run in --out (a finished rigid run is reused as it is, "
              "e.g. for --coupling decoupled)")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    threshold: Annotated[bool, typer.Option(
+        help="add the tolerance-free Sub 1 threshold (Floquet stability of the synchronous "
+             "orbit, about 1 minute on the preset) to summary.json")] = False,
 ) -> None:
     """Run-up 0 -> speed-max at ramp-rate: result file, figures and summary.json in --out.
 
@@ -156,8 +159,23 @@ def run_up_command(
     try:
         _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, solver,
                 rtol, atol, resume, progress)
+        if threshold:
+            _add_threshold(out / "summary.json", preset, config, coupling, speed_max)
     finally:
         lock.release()
+
+
+def _add_threshold(summary_path, preset, config, coupling, speed_max):
+    from rotorjax.analysis.summary import synchronous_threshold_for_summary
+
+    model = _turbocharger(preset, config, with_housing=coupling == "coupled")[0]
+    summary = json.loads(summary_path.read_text())
+    summary |= synchronous_threshold_for_summary(
+        model, speed_max, "coupled" if coupling == "coupled" else "rigid")
+    summary_path.write_text(json.dumps(summary, indent=2))
+    found = summary["sub1_threshold"]
+    typer.echo(f"Sub 1 threshold (synchronous orbit): {found['status']}, "
+               f"{found['speed_hz']} Hz, whirl {found['whirl_frequency_hz']} Hz")
 
 
 def _check_resumable(path):

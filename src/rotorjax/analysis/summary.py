@@ -21,10 +21,46 @@ def _ring_speed_ratio_near(data, target_hz, half_width_hz=25.0):
     return float(np.mean(ring / speed[near]))
 
 
-def runup_summary(result, subsync=None) -> dict:
+THRESHOLD_LOW_HZ = 10.0
+"""Lowest speed of the threshold search [Hz] (the preset's orbit is stable there)."""
+
+
+def onset_tolerance(result) -> dict:
+    """The solver and tolerances of a run-up, which its onset speeds depend on.
+
+    A run-up onset is where a growing whirl first reaches the detection amplitude; near
+    a slow loss of stability the integration error seeds the whirl, so the onset moves
+    with (rtol, atol) (issue 16: 372, 403, 416 Hz for 1e-4, 1e-6, 1e-8 on its Jeffcott
+    system). ``None`` values where the result does not record its settings.
+    """
+    solver = result.attr("solver") if hasattr(result, "attr") else None
+    solver = solver if isinstance(solver, dict) else {}
+    return {key: solver.get(key) for key in ("solver", "rtol", "atol")}
+
+
+def threshold_summary(threshold) -> dict:
+    """summary.json entries of a :class:`~rotorjax.analysis.orbit_stability.StabilityThreshold`:
+    the tolerance-free Sub 1 threshold (the synchronous orbit's Floquet stability)."""
+    return {"sub1_threshold": None if threshold is None else threshold.as_dict()}
+
+
+def synchronous_threshold_for_summary(model, speed_max_hz, coupling="rigid"):
+    """The synchronous orbit's stability threshold over THRESHOLD_LOW_HZ .. ``speed_max_hz``
+    (:func:`rotorjax.analysis.orbit_stability.synchronous_stability_threshold`, default
+    settings: 8 grid speeds, Brent to 0.1 Hz); ``threshold_summary`` of it."""
+    from rotorjax.analysis.orbit_stability import synchronous_stability_threshold
+
+    return threshold_summary(synchronous_stability_threshold(
+        model, (THRESHOLD_LOW_HZ, speed_max_hz), coupling=coupling))
+
+
+def runup_summary(result, subsync=None, threshold=None) -> dict:
     """summary.json of a run-up: status, run statistics, Sub 1/2/3 speeds, eccentricities.
 
     ``subsync``: a :class:`SubsyncResult` of ``result`` (computed when not given).
+    ``threshold``: a :class:`~rotorjax.analysis.orbit_stability.StabilityThreshold` of
+    the model (``sub1_threshold``: None when not given). The run-up onsets come with
+    ``onset_tolerance``, the solver settings they depend on (:func:`onset_tolerance`).
     Values are SI / Hz / dimensionless; ``None`` where a regime does not occur or the
     run did not reach the speed.
     """
@@ -45,6 +81,8 @@ def runup_summary(result, subsync=None) -> dict:
         "status": data.attrs.get("status", info.get("status")),
         "message": info.get("message", ""),
         "sub1_onset_hz": subsync.sub1_onset_hz,
+        "onset_tolerance": onset_tolerance(result),
+        **threshold_summary(threshold),
         "sub1_to_sub2_hz": subsync.sub1_to_sub2_hz,
         "sub3_onset_hz": subsync.sub3_onset_hz,
         "sub2_freq_at_630hz": freq(SUB2_REPORT_SPEEDS_HZ[0]),
