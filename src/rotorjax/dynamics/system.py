@@ -23,8 +23,11 @@ The hot path: every linear operation on the state is folded, at build time, into
 matrix per subsystem acting on the scaled state (see rotorjax.dynamics.state), so
 an evaluation of the right-hand side is two small matrix products plus the film
 kernel. The unbalance force is linear in ``(cos phi, sin phi)``:
-``f(phi, W, W') = (W^2 cos phi - W' sin phi) f(0, 1, 0) + (W^2 sin phi + W' cos phi)
-f(pi/2, 1, 0)``, so two reduced force vectors carry it exactly.
+``f(phi, W, W') = (W^2 cos phi + W' sin phi) f(0, 1, 0) + (W^2 sin phi - W' cos phi)
+f(pi/2, 1, 0)``, so two reduced force vectors carry it exactly (from
+``f = U (W^2 (cos a, sin a) + W' (sin a, -cos a))``, ``a = phi + phase``, minus the
+unbalance mass times its acceleration, rotorjax.model.disk, expanded with the angle
+sums of ``a``).
 """
 
 import equinox as eqx
@@ -65,7 +68,7 @@ def unbalance_coefficients(omega, domega, angle):
     ``f(phi, W, W') = c_0 f(0, 1, 0) + c_1 f(pi/2, 1, 0)``.
     """
     c, s = jnp.cos(angle), jnp.sin(angle)
-    return jnp.stack([omega**2 * c - domega * s, omega**2 * s + domega * c])
+    return jnp.stack([omega**2 * c + domega * s, omega**2 * s - domega * c])
 
 
 class RunUpSystem(eqx.Module):
