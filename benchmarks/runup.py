@@ -477,33 +477,101 @@ def bench_window(model, system, profile, t0, t1, args, compiled):
             "reference_journal_disp": ref_journal.tolist()}
 
 
-def bench_full(model, profile, args):
-    """The whole run-up with ``run_up``; its segment solve is compiled (and timed) first.
+def _peak_rss_mb():
+    import resource
 
-    The warm-up solves a 1 us window with the sample count of ``run_up``'s segments, which
-    compiles the very program ``run_up`` then finds in the jit cache.
-    """
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def full_rotorjax(model, profile, solver, rtol, atol):
+    """The main job's solve: ``run_up`` of the whole profile (70 kHz output), in memory."""
     system = build_system(model)
+    settings = SolverSettings(solver=solver, rtol=rtol, atol=atol)
+    _, _, n_per_segment = sample_grid(profile, profile.t_end, settings)
+    start = time.perf_counter()
+    warm_up = solve_window(system, profile, system.initial_state(), 0.0, 1e-6,
+                           jnp.linspace(1e-6 / n_per_segment, 1e-6, n_per_segment), settings)
+    jax.block_until_ready(warm_up.y_end)
+    compile_s = time.perf_counter() - start
+    result = run_up(model, profile, settings=settings, progress=False)
+    info = result.attr("run_info")
+    steps = int(info["num_steps"])
+    return {"method": f"rotorjax {solver} run_up", "wall_s": info["wall_time_s"],
+            "compile_s": compile_s, "steps": steps, "rejected": int(info["num_rejected"]),
+            "rhs_evals": None, "us_per_step": 1e6 * info["wall_time_s"] / max(steps, 1),
+            "status": result.status}
+
+
+def full_scipy(model, profile, rtol, atol):
+    """SciPy ``solve_ivp(LSODA)`` with the numba RHS over the whole profile, sampled at the
+    run-up's output rate (70 kHz), from the same centred start state."""
+    system = build_system(model)
+    constants = NumpyConstants.from_system(system, profile)
+    rhs = numba_rhs(constants)
+    if rhs is None:
+        raise SystemExit("the full SciPy run needs numba (pip install '.[bench]')")
+    settings = SolverSettings(rtol=rtol, atol=atol)
+    n_segments, segment, n_per_segment = sample_grid(profile, profile.t_end, settings)
+    t_eval = np.linspace(0.0, profile.t_end, n_segments * n_per_segment + 1)
+    counted = Counted(rhs)
+    counted(0.0, np.asarray(system.initial_state()))  # numba compiles here, not in the run
+    counted.calls = 0
+    start = time.perf_counter()
+    sol = solve_ivp(counted, (0.0, profile.t_end), np.asarray(system.initial_state()),
+                    method="LSODA", rtol=rtol, atol=atol, t_eval=t_eval)
+    wall = time.perf_counter() - start
+    return {"method": "scipy LSODA + numba", "wall_s": wall, "compile_s": None, "steps": None,
+            "rejected": None, "rhs_evals": counted.calls, "us_per_step": None,
+            "status": "ok" if sol.success else sol.message}
+
+
+def bench_full(model, profile, args):
+    """The whole run-up, rotorjax and SciPy LSODA + numba, each ``--repeat`` times in a
+    fresh process pinned to one core (``taskset``, where available): wall times exclude
+    compiling; peak memory is each process's maximum resident set size."""
+    import subprocess
+    import tempfile
+
+    methods = [f"rotorjax:{s}" for s in args.solvers] + ["scipy:LSODA"]
+    runs = {m: [] for m in methods}
+    for repeat in range(args.repeat):
+        for method in methods:  # alternate the methods: drifting machine load hits both
+            log(f"full run-up {method} ({repeat + 1}/{args.repeat}) ...")
+            with tempfile.NamedTemporaryFile(suffix=".json") as out:
+                command = [sys.executable, __file__, "--full-child", method,
+                           "--rtol", str(args.rtol), "--atol", str(args.atol),
+                           "--json", out.name]
+                if args.pin_core is not None and hasattr(os, "sched_setaffinity"):
+                    command = ["taskset", "-c", str(args.pin_core), *command]
+                subprocess.run(command, check=True)
+                with open(out.name) as f:
+                    runs[method].append(json.load(f))
     rows = []
-    for solver in args.solvers:
-        log(f"full run-up with {solver} ...")
-        settings = SolverSettings(solver=solver, rtol=args.rtol, atol=args.atol)
-        _, _, n_per_segment = sample_grid(profile, profile.t_end, settings)
-        start = time.perf_counter()
-        warm_up = solve_window(system, profile, system.initial_state(), 0.0, 1e-6,
-                               jnp.linspace(1e-6 / n_per_segment, 1e-6, n_per_segment),
-                               settings)
-        jax.block_until_ready(warm_up.y_end)
-        compile_s = time.perf_counter() - start
-        result = run_up(model, profile, settings=settings, progress=True)
-        info = result.attr("run_info")
-        steps = int(info["num_steps"])
-        rows.append({"method": f"rotorjax {solver} run_up", "wall_s": info["wall_time_s"],
-                     "compile_s": compile_s, "steps": steps,
-                     "rejected": int(info["num_rejected"]), "rhs_evals": None,
-                     "us_per_step": 1e6 * info["wall_time_s"] / max(steps, 1),
-                     "status": result.status})
-    return {"t_end": float(profile.t_end), "rows": rows}
+    for results in runs.values():
+        row = dict(results[0])
+        row["wall_s"] = float(np.median([r["wall_s"] for r in results]))
+        row["wall_s_all"] = [r["wall_s"] for r in results]
+        row["peak_rss_mb"] = float(np.median([r["peak_rss_mb"] for r in results]))
+        if row["steps"]:
+            row["us_per_step"] = 1e6 * row["wall_s"] / row["steps"]
+        rows.append(row)
+    reference = next(r for r in rows if r["method"].startswith("scipy"))
+    for row in rows:
+        row["speedup_vs_lsoda_numba"] = reference["wall_s"] / row["wall_s"]
+    return {"t_end": float(profile.t_end), "repeats": args.repeat, "pin_core": args.pin_core,
+            "rows": rows}
+
+
+def full_child(method, args):
+    model, profile = presets.passenger_car(), LinearRamp()
+    kind, name = method.split(":")
+    if kind == "rotorjax":
+        row = full_rotorjax(model, profile, name, args.rtol, args.atol)
+    else:
+        row = full_scipy(model, profile, args.rtol, args.atol)
+    row["peak_rss_mb"] = _peak_rss_mb()
+    with open(args.json, "w") as f:
+        json.dump(row, f, default=float)
 
 
 # -- report -----------------------------------------------------------------------------
@@ -557,12 +625,18 @@ def markdown(report):
                   f"[us]: {per_call}.", ""]
     if report.get("full"):
         f = report["full"]
-        lines += [f"### Full run-up 0 -> {f['t_end']:g} s (run_up, wall without compiling)", "",
-                  "| method | wall [s] | compile [s] | steps (rejected) | us/step | status |",
-                  "| --- | ---: | ---: | ---: | ---: | --- |"]
+        pinned = "" if f["pin_core"] is None else f", pinned to core {f['pin_core']}"
+        lines += [f"### Full run-up 0 -> {f['t_end']:g} s (median of {f['repeats']}, one "
+                  f"process each{pinned}; wall without compiling)", "",
+                  "| method | wall [s] | vs LSODA + numba | compile [s] | steps (rejected) "
+                  "| RHS evals | us/step | peak memory [MB] | status |",
+                  "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
         for r in f["rows"]:
-            lines.append(f"| {r['method']} | {r['wall_s']:.1f} | {r['compile_s']:.1f} "
-                         f"| {r['steps']} ({r['rejected']}) | {r['us_per_step']:.1f} "
+            steps = "-" if r["steps"] is None else f"{r['steps']} ({r['rejected']})"
+            lines.append(f"| {r['method']} | {r['wall_s']:.1f} "
+                         f"| {r['speedup_vs_lsoda_numba']:.2f}x | {_fmt(r['compile_s'], '.1f')} "
+                         f"| {steps} | {_fmt(r['rhs_evals'], 'd')} "
+                         f"| {_fmt(r['us_per_step'], '.1f')} | {r['peak_rss_mb']:.0f} "
                          f"| {r['status']} |")
     return "\n".join(lines)
 
@@ -585,7 +659,14 @@ def parse_args(argv=None):
                    help="an .npz file keeping the start states between invocations")
     p.add_argument("--no-count-rhs", action="store_true",
                    help="skip the extra solve that counts rotorjax's RHS evaluations")
-    p.add_argument("--full", action="store_true", help="also run the full 10 s run-up (slow)")
+    p.add_argument("--full", action="store_true",
+                   help="also run the full 10 s run-up, rotorjax (--solvers) and SciPy LSODA + "
+                        "numba, each in its own process (slow)")
+    p.add_argument("--full-only", action="store_true", help="--full without the windows")
+    p.add_argument("--repeat", type=int, default=1, help="full run-ups per method (median)")
+    p.add_argument("--pin-core", type=int, default=0,
+                   help="CPU core the full runs are pinned to (-1: not pinned)")
+    p.add_argument("--full-child", default=None, help=argparse.SUPPRESS)
     p.add_argument("--json", default=None, help="write the results to this JSON file")
     args = p.parse_args(argv)
     t1 = args.t1 if args.t1 is not None else [t + args.duration for t in args.t0]
@@ -596,11 +677,14 @@ def parse_args(argv=None):
             p.error(f"window {a} -> {b}: need 0 <= t0 < t1 (--t1 is an absolute end time; "
                     "--duration sets the window length)")
     args.windows = list(zip(args.t0, t1, strict=True))
+    args.pin_core = None if args.pin_core < 0 else args.pin_core
     return args
 
 
 def main(argv=None):
     args = parse_args(argv)
+    if args.full_child:
+        return full_child(args.full_child, args)
     model = presets.passenger_car()
     profile = LinearRamp()
     system = build_system(model)
@@ -608,9 +692,10 @@ def main(argv=None):
     report = {"machine": machine_info(),
               "model": "presets.passenger_car()",
               "n_states": system.layout.size, "rtol": args.rtol, "atol": args.atol,
-              "windows": [bench_window(model, system, profile, t0, t1, args, compiled)
-                          for t0, t1 in args.windows]}
-    if args.full:
+              "windows": [] if args.full_only else
+              [bench_window(model, system, profile, t0, t1, args, compiled)
+               for t0, t1 in args.windows]}
+    if args.full or args.full_only:
         report["full"] = bench_full(model, profile, args)
     print(markdown(report))
     if args.json:

@@ -314,3 +314,63 @@ def test_registered_in_solver_settings():
     assert isinstance(SolverSettings(solver="Rodas5P").make_solver(), Rodas5P)
     assert isinstance(SolverSettings(solver="Rodas4").make_solver(), Rodas4)
     assert SolverSettings().solver == "Rodas5P"  # the default run-up solver
+
+
+# ------------------------------------------------- a term that supplies its Jacobian
+
+
+def _van_der_pol_linearised(t, y, mu):
+    """(f, df/dy, df/dt) of the Van der Pol field, by hand."""
+    f = _van_der_pol(t, y, mu)
+    jac = jnp.array([[0.0, 1.0], [-2.0 * mu * y[0] * y[1] - 1.0, mu * (1.0 - y[0] ** 2)]])
+    return f, jac, jnp.zeros(2)
+
+
+def _nonautonomous_linearised(t, y, args):
+    f = _nonautonomous(t, y, args)
+    jac = jnp.array([[-4.0 * t * y[0], 0.0], [0.0, jnp.cos(t)]])
+    return f, jac, jnp.array([-2.0 * y[0] ** 2, -jnp.sin(t) * y[1]])
+
+
+@pytest.mark.parametrize("field, linearised, y0, args, t1", [
+    (_van_der_pol, _van_der_pol_linearised, [2.0, 0.0], 1000.0, 3000.0),
+    (_nonautonomous, _nonautonomous_linearised, [1.0, 1.0], None, 2.0),
+])
+def test_linearised_term_takes_the_same_steps_as_the_automatic_jacobian(field, linearised, y0,
+                                                                        args, t1):
+    """A LinearisedODETerm (hand-written Jacobian and df/dt) is the same method: the
+    same accepted and rejected steps and the same solution as jax.jacfwd of the field,
+    under jit and vmap; and forward-mode derivatives through it agree."""
+    from rotorjax.dynamics.rosenbrock import LinearisedODETerm
+
+    def solve(term, y_start):
+        return dfx.diffeqsolve(
+            term, Rodas5P(), 0.0, t1, None, y_start, args=args,
+            stepsize_controller=dfx.PIDController(rtol=1e-7, atol=1e-9),
+            saveat=dfx.SaveAt(t1=True), max_steps=100_000, adjoint=dfx.ForwardMode())
+
+    starts = jnp.asarray([y0, [1.1 * y0[0], y0[1]]])
+    auto = jax.jit(jax.vmap(lambda y: solve(dfx.ODETerm(field), y)))(starts)
+    own = jax.jit(jax.vmap(lambda y: solve(LinearisedODETerm(field, linearised), y)))(starts)
+    np.testing.assert_array_equal(own.stats["num_steps"], auto.stats["num_steps"])
+    np.testing.assert_allclose(own.ys, auto.ys, rtol=1e-9, atol=1e-12)
+    assert int(auto.stats["num_steps"][0]) > 20
+
+    def end(term):
+        return lambda y: solve(term, y).ys[-1, 0]
+    direction = jnp.array([1.0, 0.0])
+    d_auto = jax.jvp(end(dfx.ODETerm(field)), (starts[0],), (direction,))[1]
+    d_own = jax.jvp(end(LinearisedODETerm(field, linearised)), (starts[0],), (direction,))[1]
+    np.testing.assert_allclose(d_own, d_auto, rtol=1e-6, atol=1e-9)
+
+
+def test_unrolled_and_scanned_stages_give_the_same_steps():
+    def solve(solver):
+        return dfx.diffeqsolve(
+            dfx.ODETerm(_van_der_pol), solver, 0.0, 3000.0, None, jnp.array([2.0, 0.0]),
+            args=1000.0, stepsize_controller=dfx.PIDController(rtol=1e-7, atol=1e-9),
+            saveat=dfx.SaveAt(t1=True), max_steps=100_000)
+
+    unrolled, scanned = solve(Rodas5P()), solve(Rodas5P(unroll_stages=False))
+    assert int(unrolled.stats["num_steps"]) == int(scanned.stats["num_steps"])
+    np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)

@@ -1,11 +1,16 @@
 """rotorjax: differentiable nonlinear rotordynamics of turbochargers on JAX.
 
 Importing the package enables float64 in JAX (the dynamics need it, see
-docs/numerics) and prints nothing. The public API is re-exported flat here;
+docs/numerics.md), runs XLA on the CPU with one thread per device unless told otherwise
+(rotorjax._runtime) and prints nothing. The public API is re-exported flat here;
 each name lives in one small module of its own.
 """
 
-import jax as _jax
+from rotorjax._runtime import configure_xla_threads as _configure_xla_threads
+
+_configure_xla_threads()
+
+import jax as _jax  # noqa: E402
 
 _jax.config.update("jax_enable_x64", True)
 

@@ -35,8 +35,19 @@ N_REPORTED_MODES = 8
 
 
 @app.callback()
-def main() -> None:
+def main(
+    compile_cache: Annotated[bool, typer.Option(
+        help="keep compiled solves between runs (JAX's persistent cache in "
+             "ROTORJAX_CACHE_DIR, default ~/.cache/rotorjax/jax)")] = True,
+) -> None:
     """rotorjax command line."""
+    if compile_cache:
+        from rotorjax._runtime import enable_compilation_cache
+
+        try:
+            enable_compilation_cache()
+        except OSError as error:  # an unwritable cache folder only costs compile time
+            typer.echo(f"Warning: compilation cache off ({error})", err=True)
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT):

@@ -8,7 +8,7 @@ rotor speed, so :class:`rotorjax.dynamics.system.RunUpSystem` keeps one matrix t
 maps the state to every film's inputs. The outputs ``(F_x, F_y, T_a, T_b)`` are the
 short-bearing force on ``a`` [N] and the friction torques on both members [N m]
 (:func:`rotorjax.model.films.short_bearing_force`, :func:`~rotorjax.model.films.film_torques`;
-the formulas and references are in docs/physics.md).
+with their formulas and references).
 
 One batched evaluation fuses into a few elementwise kernels, and its Jacobian
 ``dG/dZ`` (``(n_films, 4, 6)``) is six forward-mode tangents of that batch: the cheap

@@ -366,7 +366,7 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         shell_map = shell_rows * h_scale[None, :]
         housing_probe_map = housing.probe_map.reshape(-1, n_h) * h_scale[None, :]
 
-    return RunUpSystem(
+    system = RunUpSystem(
         layout=StateLayout(n_rotor=T.shape[1], n_bearings=len(model.bearings), n_housing=n_h),
         rotor_dynamics=rotor_dynamics,
         rotor_constant=rotor_constant,
@@ -378,4 +378,11 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         housing_dynamics=housing_dynamics,
         shell_map=shell_map,
         housing_probe_map=housing_probe_map,
-    ).folded()
+    )
+    return _folded(system)
+
+
+@eqx.filter_jit
+def _folded(system: RunUpSystem) -> RunUpSystem:
+    """``system.folded()``, compiled (eagerly, its many small derivatives compile one by one)."""
+    return system.folded()

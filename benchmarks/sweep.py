@@ -1,0 +1,212 @@
+"""Batched run-up windows: rotorjax ``jit(vmap(solve_window))`` against SciPy LSODA + numba.
+
+A sweep member is the passenger-car preset with its inner-film viscosity scaled by a
+factor in [0.95, 1.05] (the issue's parameter study); every member starts from the state
+a rotorjax run-up reached at ``--t0`` (1.0 s, 350 Hz) and is integrated over
+``--duration`` (0.02 s) with the run-up's tolerances and 70 kHz output. For each batch
+size B it prints the wall time of one compiled batched solve (median of ``--repeat``,
+compiling excluded and reported apart) and of B sequential ``solve_ivp(LSODA)`` solves
+with the numba RHS of benchmarks/runup.py on the same members (numba compiled before
+timing), and their ratio.
+
+``--devices N`` shards the batch over N XLA host devices (one thread each): run in a
+fresh process with ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` (the script
+re-executes itself with it); the LSODA loop is then spread over N worker processes too.
+On a GPU machine ``--gpu`` runs the rotorjax batches on the GPU (LSODA stays on the CPU).
+
+Run: ``python benchmarks/sweep.py`` (``--batch 1 8 32 128``, ``--devices 2``).
+"""
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--batch", type=int, nargs="+", default=[1, 8, 32])
+    p.add_argument("--t0", type=float, default=1.0)
+    p.add_argument("--duration", type=float, default=0.02)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--devices", type=int, default=1)
+    p.add_argument("--gpu", action="store_true", help="rotorjax batches on the GPU")
+    p.add_argument("--no-lsoda", action="store_true", help="skip the SciPy loop")
+    p.add_argument("--state-cache", default=None, help=".npz keeping the start state")
+    p.add_argument("--json", default=None)
+    p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    return p.parse_args(argv)
+
+
+def _reexec(args):
+    """Run this script again in a process with ``args.devices`` host devices."""
+    env = dict(os.environ)
+    env["XLA_FLAGS"] = (env.get("XLA_FLAGS", "") +
+                        f" --xla_force_host_platform_device_count={args.devices}").strip()
+    if not args.gpu:
+        env["JAX_PLATFORMS"] = "cpu"
+    return subprocess.run([sys.executable, __file__, *sys.argv[1:], "--child"], env=env).returncode
+
+
+def main(argv=None):
+    args = parse_args(argv)
+    if not args.child:
+        raise SystemExit(_reexec(args))
+    import jax
+    import jax.numpy as jnp
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    import rotorjax as rj
+    from rotorjax.dynamics.runup import sample_grid
+    from rotorjax.dynamics.solve import SolverSettings, solve_window
+    from rotorjax.dynamics.system import build_system
+
+    sys.path.insert(0, os.path.dirname(__file__))
+    from runup import NumpyConstants, log, machine_info, numba_rhs
+
+    model, profile, settings = rj.presets.passenger_car(), rj.LinearRamp(), SolverSettings()
+    t0, t1 = args.t0, args.t0 + args.duration
+    y0 = _start_state(model, profile, t0, args.state_cache, log)
+    _, _, per_segment = sample_grid(profile, profile.t_end, settings)
+    n_samples = max(1, round(per_segment * args.duration / settings.segment_duration))
+    ts = jnp.linspace(t0, t1, n_samples + 1)[1:]
+
+    def member_model(scale):
+        return eqx_tree_at(model, scale)
+
+    def member(scale):
+        system = build_system(member_model(scale))
+        sol = solve_window(system, profile, y0, t0, t1, ts, settings)
+        return sol.y_end, sol.num_steps, sol.channels["eccentricity_inner"]
+
+    devices = jax.devices("gpu") if args.gpu else jax.devices("cpu")[:args.devices]
+    mesh = Mesh(np.array(devices), ("member",))
+    batched = jax.jit(jax.vmap(member))
+    rows = []
+    for size in args.batch:
+        scales = np.linspace(0.95, 1.05, size) if size > 1 else np.ones(1)
+        padded = -(-size // len(devices)) * len(devices)  # a whole shard per device
+        scales_padded = np.concatenate([scales, np.full(padded - size, scales[-1])])
+        x = jax.device_put(jnp.asarray(scales_padded), NamedSharding(mesh, PartitionSpec("member")))
+        log(f"rotorjax batch {size} on {len(devices)} device(s): compiling ...")
+        start = time.perf_counter()
+        jax.block_until_ready(batched(x))
+        compile_s = time.perf_counter() - start
+        walls = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            y_end, steps, _ = jax.block_until_ready(batched(x))
+            walls.append(time.perf_counter() - start)
+        wall = float(np.median(walls))
+        row = {"batch": size, "devices": len(devices), "rotorjax_wall_s": wall,
+               "rotorjax_compile_s": compile_s - wall,
+               "rotorjax_per_member_ms": 1e3 * wall / size,
+               "steps_max": int(np.max(steps)), "steps_mean": float(np.mean(steps[:size]))}
+        if not args.no_lsoda:
+            row.update(_lsoda_loop(model, member_model, scales, profile, y0, t0, t1,
+                                   np.asarray(ts), settings, args.devices, NumpyConstants,
+                                   numba_rhs, build_system, log))
+            row["lsoda_over_rotorjax"] = row["lsoda_wall_s"] / wall
+            deviation = np.abs(np.asarray(y_end)[:size] - row.pop("lsoda_y_end"))
+            row["max_state_deviation"] = float(deviation.max())
+        rows.append(row)
+        log(json.dumps(row))
+    report = {"machine": machine_info(), "t0": t0, "duration": args.duration,
+              "n_samples": int(n_samples), "rows": rows}
+    print(markdown(report))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(report, f, indent=2, default=float)
+    return 0
+
+
+def eqx_tree_at(model, scale):
+    import equinox as eqx
+
+    def scaled(bearing):
+        return eqx.tree_at(lambda b: b.inner.viscosity, bearing, bearing.inner.viscosity * scale)
+
+    return eqx.tree_at(lambda m: m.bearings, model, tuple(scaled(b) for b in model.bearings))
+
+
+def _start_state(model, profile, t0, cache, log):
+    if cache and os.path.exists(cache):
+        stored = np.load(cache)
+        if f"t0={t0!r}" in stored:
+            return stored[f"t0={t0!r}"]
+    import rotorjax as rj
+
+    log(f"run-up to t0 = {t0} s for the start state ...")
+    state = np.asarray(rj.run_up(model, profile, t_end=t0, progress=False)["final_state"])
+    if cache:
+        np.savez(cache, **{f"t0={t0!r}": state})
+    return state
+
+
+def _lsoda_member(task):
+    """One SciPy LSODA + numba solve (numba compiled before the clock starts)."""
+    from scipy.integrate import solve_ivp
+
+    rhs, y0, t0, t1, ts, rtol, atol = task
+    rhs(t0, y0)
+    start = time.perf_counter()
+    sol = solve_ivp(rhs, (t0, t1), y0, method="LSODA", rtol=rtol, atol=atol, t_eval=ts)
+    return time.perf_counter() - start, sol.y[:, -1]
+
+
+_TASKS = []
+
+
+def _lsoda_task(index):
+    return _lsoda_member(_TASKS[index])
+
+
+def _lsoda_loop(model, member_model, scales, profile, y0, t0, t1, ts, settings, workers,
+                NumpyConstants, numba_rhs, build_system, log):
+    log(f"scipy LSODA + numba, {len(scales)} members on {workers} process(es) ...")
+    tasks = []
+    for scale in scales:
+        system = build_system(member_model(float(scale)))
+        rhs = numba_rhs(NumpyConstants.from_system(system, profile))
+        rhs(t0, np.asarray(y0))  # compile before timing
+        tasks.append((rhs, np.asarray(y0), t0, t1, ts, settings.rtol, settings.atol))
+    start = time.perf_counter()
+    if workers > 1:
+        # Forked workers inherit the compiled numba RHS of every member: pass indices only.
+        import multiprocessing as mp
+
+        _TASKS[:] = tasks
+        with mp.get_context("fork").Pool(workers) as pool:
+            results = pool.map(_lsoda_task, range(len(tasks)))
+    else:
+        results = [_lsoda_member(task) for task in tasks]
+    wall = time.perf_counter() - start
+    return {"lsoda_wall_s": wall, "lsoda_per_member_ms": 1e3 * wall / len(scales),
+            "lsoda_y_end": np.stack([r[1] for r in results])}
+
+
+def markdown(report):
+    m = report["machine"]
+    lines = [f"Machine: {m['cpu']}, {m['cores']} cores ({m['usable_cores']} usable); "
+             f"window {report['t0']:g} s + {report['duration']:g} s, "
+             f"{report['n_samples']} samples, members: inner viscosity x 0.95-1.05", "",
+             "| members | devices | rotorjax wall [s] | per member [ms] | compile [s] "
+             "| steps (max) | LSODA + numba wall [s] | per member [ms] | LSODA / rotorjax "
+             "| max state deviation |",
+             "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in report["rows"]:
+        lsoda = (f"{r['lsoda_wall_s']:.3f} | {r['lsoda_per_member_ms']:.1f} "
+                 f"| {r['lsoda_over_rotorjax']:.2f}x | {r['max_state_deviation']:.1e}"
+                 if "lsoda_wall_s" in r else "- | - | - | -")
+        lines.append(f"| {r['batch']} | {r['devices']} | {r['rotorjax_wall_s']:.3f} "
+                     f"| {r['rotorjax_per_member_ms']:.1f} | {r['rotorjax_compile_s']:.1f} "
+                     f"| {r['steps_max']} | {lsoda} |")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    main()
