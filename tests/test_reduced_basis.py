@@ -127,3 +127,42 @@ def test_gradient_of_a_window_quantity_wrt_shaft_diameter_matches_finite_differe
     np.testing.assert_allclose(grad, fd, rtol=2e-3)
     assert abs(float(grad)) > 1e-3  # a stiffer shaft changes the sag measurably
 
+
+
+def test_a_resume_checks_the_reduced_basis_its_state_was_stored_in(monkeypatch):
+    """A state travels with the basis it is expressed in: a run whose stored basis
+    differs (another reduction) or is missing (files of older versions) is refused."""
+    import dataclasses
+
+    from rotorjax.dynamics import runup as runup_module
+    from rotorjax.dynamics.recorder import MemoryRecorder
+
+    model = small_turbocharger(wheel_masses=(0.1, 0.03))
+    settings = SolverSettings(segment_duration=0.02, sample_rate_hz=500.0)
+    calls = {"n": 0}
+    original = runup_module.solve_window
+
+    def interrupted(*args, **kwargs):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return original(*args, **kwargs)
+
+    recorder = MemoryRecorder()
+    monkeypatch.setattr(runup_module, "solve_window", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        runup_module.simulate(model, PROFILE, recorder=recorder, settings=settings,
+                              t_end=0.06, progress=False)
+    monkeypatch.undo()
+    basis = np.asarray(recorder.meta.attrs["state_basis"])
+    assert basis.shape == (model.rotor.n_dof, build_system(model).layout.n_rotor)
+    for stored in (None, (basis * (1 + 1e-3)).tolist()):
+        tampered = dataclasses.replace(recorder, meta=dataclasses.replace(
+            recorder.meta, attrs={**recorder.meta.attrs, "state_basis": stored}))
+        with pytest.raises(runup_module.RunUpError, match="basis"):
+            runup_module.simulate(model, PROFILE, recorder=tampered, settings=settings,
+                                  t_end=0.06, progress=False)
+    # The same basis (another build of the same model) continues.
+    runup_module.simulate(model, PROFILE, recorder=recorder, settings=settings, t_end=0.06,
+                          progress=False)
+    assert recorder.status == "ok"

@@ -111,12 +111,20 @@ class RunOutcome:
     meta: RunMeta
 
 
-def run_meta(model, profile, settings, coupling, t_end) -> RunMeta:
-    """The description a recorder stores (and a resume must match) and the channel labels."""
+def run_meta(model, profile, settings, coupling, t_end, system=None) -> RunMeta:
+    """The description a recorder stores (and a resume must match) and the channel labels.
+
+    With ``system``, ``state_basis`` records what a stored state means: the physical rotor
+    displacement of each scaled reduced coordinate (``RunUpSystem.rotor_basis``); a resume
+    compares it numerically with its own build's (:data:`STATE_BASIS_RTOL`).
+    """
+    attrs = {"model": describe_pytree(model),
+             "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
+             "solver": settings.as_dict(), "coupling": coupling, "t_end": t_end}
+    if system is not None:
+        attrs["state_basis"] = np.asarray(system.rotor_basis).tolist()
     return RunMeta(
-        attrs={"model": describe_pytree(model),
-               "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
-               "solver": settings.as_dict(), "coupling": coupling, "t_end": t_end},
+        attrs=attrs,
         probes=tuple(model.probe_names), bearings=tuple(model.bearing_names),
         housing_probes=tuple(model.housing.probe_names) if coupling == "coupled" else (),
         clearance_inner=tuple(float(b.inner.clearance) for b in model.bearings),
@@ -155,7 +163,7 @@ def simulate(
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
     system = build_system(model, coupling)
     n_segments, segment, n_per_segment = sample_grid(profile, t_end, settings)
-    meta = run_meta(model, profile, settings, coupling, t_end)
+    meta = run_meta(model, profile, settings, coupling, t_end, system)
 
     stored = recorder.start(meta)
     if stored is None:
@@ -246,6 +254,7 @@ def _continue_from(stored, meta, where) -> Checkpoint:
             detail = f" ({theirs!r} there, {mine!r} here)" if key in ("coupling", "t_end") \
                 else f" ({_first_difference(theirs, mine)})"
             raise RunUpError(f"cannot resume {where}: its {key} differs from this run's{detail}")
+    _check_state_basis(stored.attrs.get("state_basis"), meta.attrs["state_basis"], where)
     if stored.status in STOPPED:
         reason = stored.message or f"status {stored.status}"
         raise RunUpError(f"cannot resume {where}: that run stopped early and stays stopped "
@@ -255,6 +264,27 @@ def _continue_from(stored, meta, where) -> Checkpoint:
     if stored.checkpoint is None:
         raise RunUpError(f"cannot resume {where}: it holds no committed segment")
     return stored.checkpoint
+
+
+STATE_BASIS_RTOL = 1e-6
+"""Two builds of one model give the same reduced basis to ~1e-10 (canonical basis,
+rotorjax.reduction.eigen); a stored state continues only where the bases agree to this."""
+
+
+def _check_state_basis(theirs, mine, where):
+    """Refuse to continue a state stored in another reduced basis (its coordinates would
+    mean another motion here)."""
+    if theirs is None:
+        raise RunUpError(
+            f"cannot resume {where}: it was written before result files recorded their "
+            "reduced basis (rotorjax < 0.2), so its stored state has no fixed meaning in "
+            "this build; start a new run")
+    theirs, mine = np.asarray(theirs, dtype=float), np.asarray(mine, dtype=float)
+    scale = np.max(np.abs(mine)) if mine.size else 1.0
+    if theirs.shape != mine.shape or np.max(np.abs(theirs - mine)) > STATE_BASIS_RTOL * scale:
+        raise RunUpError(
+            f"cannot resume {where}: its stored state is in another reduced basis than this "
+            "build's (a different rotor reduction); start a new run")
 
 
 def _first_difference(theirs, mine) -> str:

@@ -95,6 +95,7 @@ class RunUpSystem(eqx.Module):
     rotor_constant: Float[Array, " n"]
     journal_map: Float[Array, "nb2 n"]  # journal position [m] = journal_map @ z
     probe_map: Float[Array, "np2 n"]  # probe position [m] = probe_map @ z
+    rotor_basis: Float[Array, "n_full n"]  # full rotor DOFs [m, rad] = rotor_basis @ z
     bearings: tuple
     length_scale: Float[Array, ""]
     gravity: Float[Array, ""]
@@ -371,6 +372,7 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
         rotor_dynamics=rotor_dynamics,
         rotor_constant=rotor_constant,
         journal_map=journal_rows * scale[None, :],
+        rotor_basis=T * scale[None, :],
         probe_map=jnp.concatenate([_rows(names, T, n) for n in model.probe_nodes]) * scale[None, :],
         bearings=tuple(model.bearings),
         length_scale=length_scale,
