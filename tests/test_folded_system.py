@@ -14,7 +14,7 @@ import pytest
 from test_runup import small_turbocharger
 
 from rotorjax.dynamics.speed import LinearRamp
-from rotorjax.dynamics.system import build_system, unbalance_coefficients
+from rotorjax.dynamics.system import OMEGA_REF, build_system, unbalance_coefficients
 
 PROFILE = LinearRamp(0.0, 3500.0, 10.0)
 T = 2.3
@@ -61,6 +61,11 @@ def test_folded_field_and_linearisation_equal_the_readable_equations(variant):
     np.testing.assert_allclose(jac, jac_ref, atol=1e-11 * float(jnp.max(jnp.abs(jac_ref))))
     np.testing.assert_allclose(dfdt, dfdt_ref, atol=1e-11 * float(jnp.max(jnp.abs(dfdt_ref))))
     assert float(jnp.max(jnp.abs(dfdt))) > 0
+    # The position rows are exactly kinematic (the Rosenbrock solvers eliminate them).
+    z, v = system.layout.kinematic_pairs()
+    expected = np.zeros((len(z), system.layout.size))
+    expected[np.arange(len(z)), v] = OMEGA_REF
+    np.testing.assert_array_equal(np.asarray(jac)[list(z)], expected)
     ecc_inner, ecc_outer = system.eccentricities(x)
     _, forces = system.bearing_forces(T, x, PROFILE)
     np.testing.assert_allclose(ecc_inner, forces.eccentricity_inner, rtol=1e-12)

@@ -374,3 +374,19 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
     unrolled, scanned = solve(Rodas5P()), solve(Rodas5P(unroll_stages=False))
     assert int(unrolled.stats["num_steps"]) == int(scanned.stats["num_steps"])
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
+
+
+def test_kinematic_elimination_solves_the_same_linear_system():
+    """_kinematic_solver (the Schur complement of the position rows) equals a dense solve of
+    (I / gamma - h J) u = r for a Jacobian whose rows z are rate * e_v."""
+    from rotorjax.dynamics.rosenbrock import _kinematic_solver
+
+    rng = np.random.default_rng(5)
+    n, z, v, rate, h, gamma = 9, np.array([0, 1, 5]), np.array([2, 3, 7]), 6.3e3, 1e-5, 0.21
+    jac = rng.standard_normal((n, n)) * 1e4
+    jac[z] = 0.0
+    jac[z, v] = rate
+    rhs = rng.standard_normal(n)
+    solve = _kinematic_solver(jnp.asarray(h * jac), h, gamma, z, v, rate)
+    expected = np.linalg.solve(np.eye(n) / gamma - h * jac, rhs)
+    np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-10)

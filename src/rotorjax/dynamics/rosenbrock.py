@@ -230,6 +230,55 @@ class LinearisedODETerm(dfx.ODETerm):
     """
 
     linearise: Callable
+    kinematics: tuple | None = eqx.field(static=True, default=None)
+    """Optional ``(z_index, v_index, rate)``: the rows ``z_index`` of the field are exactly
+    ``rate * y[v_index]`` (positions whose derivative is a scaled velocity). The solver
+    then eliminates them from every linear solve (:func:`_kinematic_solver`)."""
+
+
+def _own_kinematics(terms):
+    """``(z_index, v_index, rate)`` of a (possibly wrapped) LinearisedODETerm, else None;
+    ``rate`` carries the integration direction (dy/ds = d f)."""
+    direction = 1
+    while isinstance(terms, WrapTerm):
+        direction = direction * terms.direction
+        terms = terms.term
+    if not isinstance(terms, LinearisedODETerm) or terms.kinematics is None:
+        return None
+    z_index, v_index, rate = terms.kinematics
+    return np.asarray(z_index), np.asarray(v_index), direction * rate
+
+
+def _kinematic_solver(h_jac, h, gamma, z_index, v_index, rate):
+    """``rhs -> (I / gamma - h J)^-1 rhs`` for a field whose rows z are ``rate * y_v``.
+
+    With ``o`` the other rows (they contain v) and E selecting v from them, the z rows
+    of the system read ``u_z / gamma - h rate E u_o = r_z``; substituting
+    ``u_z = gamma (r_z + h rate E u_o)`` into the o rows leaves the Schur complement
+
+        (I / gamma - h J_oo - gamma h rate (h J_oz) E) u_o = r_o + gamma (h J_oz) r_z,
+
+    one LU of the smaller matrix (18 x 18 instead of 34 x 34 for the rigid run-up).
+    """
+    n = h_jac.shape[0]
+    other = np.setdiff1d(np.arange(n), z_index)
+    v_in_other = np.searchsorted(other, v_index)
+    if not np.array_equal(other[v_in_other], v_index):
+        raise ValueError("LinearisedODETerm.kinematics: v_index must not overlap z_index")
+    hj_oo = h_jac[np.ix_(other, other)]
+    hj_oz = h_jac[np.ix_(other, z_index)]
+    coupling = gamma * h * rate
+    schur = (jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo).at[:, v_in_other].add(
+        -coupling * hj_oz)
+    lu_and_pivots = jsl.lu_factor(schur)
+
+    def solve(rhs):
+        r_z, r_o = rhs[z_index], rhs[other]
+        u_o = jsl.lu_solve(lu_and_pivots, r_o + gamma * (hj_oz @ r_z))
+        u_z = gamma * (r_z + (h * rate) * u_o[v_in_other])
+        return jnp.zeros_like(rhs).at[z_index].set(u_z).at[other].set(u_o)
+
+    return solve
 
 
 def _own_linearisation(terms, t, y, args):
@@ -265,7 +314,6 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
     interpolation_cls: ClassVar = RosenbrockInterpolation
     tableau: ClassVar[RosenbrockTableau]
     unroll_stages: bool = eqx.field(static=True, default=True)
-    linear_solve: str = eqx.field(static=True, default="lu")
 
     def order(self, terms):
         del terms
@@ -307,14 +355,12 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
             jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
             h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
-        w = jnp.eye(y0_flat.size, dtype=h_jac.dtype) / tableau.gamma - h_jac
-        if self.linear_solve == "inverse":
-            w_inverse = jnp.linalg.inv(w)
-
-            def solve_w(rhs):
-                return w_inverse @ rhs
+        kinematics = _own_kinematics(terms)
+        if kinematics is not None:
+            solve_w = _kinematic_solver(h_jac, dt, tableau.gamma, *kinematics)
         else:
-            lu_and_pivots = jsl.lu_factor(w)
+            lu_and_pivots = jsl.lu_factor(
+                jnp.eye(y0_flat.size, dtype=h_jac.dtype) / tableau.gamma - h_jac)
 
             def solve_w(rhs):
                 return jsl.lu_solve(lu_and_pivots, rhs)

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 
 from rotorjax.dynamics.root_finder import ConvergingChord
 from rotorjax.dynamics.rosenbrock import LinearisedODETerm, Rodas4, Rodas5P
+from rotorjax.dynamics.system import OMEGA_REF
 from rotorjax.model.floating_ring import check_contact
 
 IMPLICIT_SOLVERS = {
@@ -78,10 +79,12 @@ def _linearise(t, x, args):
     return system.linearise(t, x, profile)
 
 
-def _term(settings):
-    """The vector field, with its cheap linearisation for the Rosenbrock solvers."""
+def _term(settings, system):
+    """The vector field, with its cheap linearisation and its kinematic rows (dz/dt =
+    omega_ref v, eliminated from the linear solves) for the Rosenbrock solvers."""
     if settings.solver in ROSENBROCK_SOLVERS:
-        return LinearisedODETerm(_vector_field, _linearise)
+        z, v = system.layout.kinematic_pairs()
+        return LinearisedODETerm(_vector_field, _linearise, kinematics=(z, v, OMEGA_REF))
     return dfx.ODETerm(_vector_field)
 
 
@@ -145,7 +148,7 @@ def _solve_window(system, profile, y0, t0, t1, ts, settings):
     saveat = dfx.SaveAt(subs=[dfx.SubSaveAt(ts=ts), dfx.SubSaveAt(t1=True)])
     event = dfx.Event(_contact) if settings.detect_contact else None
     sol = dfx.diffeqsolve(
-        _term(settings), settings.make_solver(), t0, t1, None, y0,
+        _term(settings, system), settings.make_solver(), t0, t1, None, y0,
         args=(system, profile), saveat=saveat, stepsize_controller=controller,
         max_steps=settings.max_steps_per_segment, event=event, throw=False,
     )

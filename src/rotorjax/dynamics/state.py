@@ -51,3 +51,12 @@ class StateLayout(eqx.Module):
         blocks["z_ring"] = blocks["z_ring"].reshape(self.n_bearings, 2)
         blocks["v_ring"] = blocks["v_ring"].reshape(self.n_bearings, 2)
         return blocks
+
+    def kinematic_pairs(self):
+        """``(z_index, v_index)``: each position state and the velocity state whose scaled
+        value is its rate (dz/dt = omega_ref v for the rotor, ring and housing blocks)."""
+        sl = self.slices()
+        pairs = [("z_rotor", "v_rotor"), ("z_ring", "v_ring"), ("z_housing", "v_housing")]
+        z = [i for a, _ in pairs for i in range(sl[a].start, sl[a].stop)]
+        v = [i for _, b in pairs for i in range(sl[b].start, sl[b].stop)]
+        return tuple(z), tuple(v)
