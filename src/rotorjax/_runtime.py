@@ -8,12 +8,20 @@ Parallel work belongs one level up: a batch of run-ups sharded over host devices
 JAX starts its CPU backend, rotorjax adds the single-thread flags to ``XLA_FLAGS``
 unless the user set them or set ``ROTORJAX_XLA_THREADS=pool``.
 
+Even single-threaded, XLA hands the iterations of a compiled loop between the threads
+of its CPU client; on a multi-core machine every hand-over may cross cores, and a run-up
+(1.7 M loop iterations) then runs 2-2.5x slower than with the whole process on one core
+(measured: 30 s against 14.7 s for the first 2 s of the preset's run-up).
+:func:`one_core` keeps the process on one core of those it may use; the CLI does
+that for a run-up (``--no-pin`` leaves the scheduler free).
+
 The compilation cache (JAX's persistent cache) keeps compiled solves between
 processes, so a second CLI run of the same model structure does not compile again;
 the CLI turns it on (``--no-compile-cache`` turns it off) in ``ROTORJAX_CACHE_DIR``, by
 default ``$XDG_CACHE_HOME/rotorjax/jax`` (``~/.cache/rotorjax/jax``).
 """
 
+import contextlib
 import os
 from pathlib import Path
 
@@ -48,3 +56,37 @@ def enable_compilation_cache(path: Path | None = None) -> Path:
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     return path
+
+
+@contextlib.contextmanager
+def one_core(core: int | None = None):
+    """Keep this process (all its threads) on one CPU core inside the ``with`` block, then
+    restore its affinity. ``core`` defaults to one of the allowed cores chosen by the
+    process id, so that concurrent runs tend to land on different cores. Does nothing
+    where affinity cannot be set."""
+    if not hasattr(os, "sched_setaffinity"):
+        yield None
+        return
+    allowed = sorted(os.sched_getaffinity(0))
+    if core is None:
+        core = allowed[os.getpid() % len(allowed)]
+    elif core not in allowed:
+        raise ValueError(f"core {core} is not one of this process's cores {allowed}")
+    _set_affinity({core})
+    try:
+        yield core
+    finally:
+        _set_affinity(set(allowed))
+
+
+def _set_affinity(cores):
+    """Affinity of every thread of this process (``sched_setaffinity(0, ...)`` moves only
+    the calling thread; XLA's threads exist already). Threads started later inherit it
+    from the thread that starts them."""
+    tasks = Path("/proc/self/task")
+    threads = [int(t.name) for t in tasks.iterdir()] if tasks.is_dir() else [0]
+    for thread in threads:
+        try:
+            os.sched_setaffinity(thread, cores)
+        except OSError:  # a thread that ended meanwhile
+            pass

@@ -6,6 +6,7 @@ Exit codes (README "Exit codes"): 0 complete, 1 results could not be written (di
 2 bad input (one line "Error: ..."), 3 run stopped early (contact, max steps, step size
 collapse, non-finite state), 130 interrupted (Ctrl-C; resume with --resume)."""
 
+import contextlib
 import json
 import math
 from pathlib import Path
@@ -147,6 +148,9 @@ def run_up_command(
         help="continue an interrupted run in --out (a finished rigid run is reused as it is, "
              "e.g. for --coupling decoupled)")] = False,
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    pin: Annotated[bool, typer.Option(
+        help="run on one CPU core (2-2.5x faster than letting XLA's threads migrate "
+             "between cores; docs/numerics.md)")] = True,
     threshold: Annotated[bool, typer.Option(
         help="add the tolerance-free Sub 1 threshold (Floquet stability of the synchronous "
              "orbit, about 1 minute on the preset) to summary.json")] = False,
@@ -167,9 +171,11 @@ def run_up_command(
     if resume:
         _check_resumable(path)
     lock = _output_folder(out)
+    from rotorjax._runtime import one_core
     try:
-        _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, solver,
-                rtol, atol, resume, progress)
+        with one_core() if pin else contextlib.nullcontext():
+            _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end,
+                    solver, rtol, atol, resume, progress)
         if threshold:
             _add_threshold(out / "summary.json", preset, config, coupling, speed_max)
     finally:

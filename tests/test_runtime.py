@@ -1,0 +1,49 @@
+"""How rotorjax sets up XLA on the CPU (rotorjax._runtime)."""
+
+import os
+import threading
+
+import pytest
+
+from rotorjax import _runtime
+
+
+def test_single_thread_flags_are_added_once_and_respect_the_user():
+    env = {}
+    _runtime.configure_xla_threads(env)
+    assert env["XLA_FLAGS"] == " ".join(_runtime.SINGLE_THREAD_FLAGS)
+    _runtime.configure_xla_threads(env)
+    assert env["XLA_FLAGS"] == " ".join(_runtime.SINGLE_THREAD_FLAGS)
+    user = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=true --xla_force_host_platform_device_count=2"}
+    _runtime.configure_xla_threads(user)
+    assert "--xla_cpu_multi_thread_eigen=true" in user["XLA_FLAGS"]
+    assert "--xla_cpu_multi_thread_eigen=false" not in user["XLA_FLAGS"]
+    assert "intra_op_parallelism_threads=1" in user["XLA_FLAGS"]
+    pool = {"ROTORJAX_XLA_THREADS": "pool"}
+    _runtime.configure_xla_threads(pool)
+    assert "XLA_FLAGS" not in pool
+
+
+def test_cache_dir_follows_the_environment(tmp_path):
+    assert _runtime.cache_dir({"ROTORJAX_CACHE_DIR": str(tmp_path)}) == tmp_path
+    assert _runtime.cache_dir({"XDG_CACHE_HOME": str(tmp_path)}) == tmp_path / "rotorjax" / "jax"
+
+
+def test_one_core_moves_every_thread_and_restores_the_affinity():
+    allowed = os.sched_getaffinity(0)
+    stop = threading.Event()
+    worker = threading.Thread(target=stop.wait)
+    worker.start()
+    try:
+        with _runtime.one_core() as core:
+            assert core in allowed
+            assert os.sched_getaffinity(0) == {core}
+            assert os.sched_getaffinity(worker.native_id) == {core}
+        assert os.sched_getaffinity(0) == allowed
+        assert os.sched_getaffinity(worker.native_id) == allowed
+        with pytest.raises(ValueError, match="not one of"):
+            with _runtime.one_core(max(allowed) + 1000):
+                pass
+    finally:
+        stop.set()
+        worker.join()
