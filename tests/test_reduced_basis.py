@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_runup import small_turbocharger
+from test_runup import interrupt_at_second_segment, small_turbocharger
 
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp
@@ -139,17 +139,8 @@ def test_a_resume_checks_the_reduced_basis_its_state_was_stored_in(monkeypatch):
 
     model = small_turbocharger(wheel_masses=(0.1, 0.03))
     settings = SolverSettings(segment_duration=0.02, sample_rate_hz=500.0)
-    calls = {"n": 0}
-    original = runup_module.solve_window
-
-    def interrupted(*args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return original(*args, **kwargs)
-
     recorder = MemoryRecorder()
-    monkeypatch.setattr(runup_module, "solve_window", interrupted)
+    interrupt_at_second_segment(monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         runup_module.simulate(model, PROFILE, recorder=recorder, settings=settings,
                               t_end=0.06, progress=False)

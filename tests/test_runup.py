@@ -162,8 +162,9 @@ def _assert_same_run(resumed, full):
     np.testing.assert_array_equal(resumed["final_state"].values, full["final_state"].values)
 
 
-def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch, full_run):
-    model, full = full_run
+def interrupt_at_second_segment(monkeypatch):
+    """Make the run-up driver's second segment solve raise KeyboardInterrupt (Ctrl-C);
+    returns the original solve."""
     calls = {"n": 0}
     original = runup_module.solve_window
 
@@ -174,6 +175,12 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
         return original(*args, **kwargs)
 
     monkeypatch.setattr(runup_module, "solve_window", interrupted)
+    return original
+
+
+def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch, full_run):
+    model, full = full_run
+    original = interrupt_at_second_segment(monkeypatch)
     with pytest.raises(KeyboardInterrupt, match=r"interrupted at t = 0.020000 s.*1 of 3 segments"):
         run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, out=tmp_path / "part.h5",
                progress=False)

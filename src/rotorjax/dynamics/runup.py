@@ -254,7 +254,6 @@ def _continue_from(stored, meta, where) -> Checkpoint:
             detail = f" ({theirs!r} there, {mine!r} here)" if key in ("coupling", "t_end") \
                 else f" ({_first_difference(theirs, mine)})"
             raise RunUpError(f"cannot resume {where}: its {key} differs from this run's{detail}")
-    _check_state_basis(stored.attrs.get("state_basis"), meta.attrs["state_basis"], where)
     if stored.status in STOPPED:
         reason = stored.message or f"status {stored.status}"
         raise RunUpError(f"cannot resume {where}: that run stopped early and stays stopped "
@@ -263,6 +262,7 @@ def _continue_from(stored, meta, where) -> Checkpoint:
         raise RunUpError(f"cannot resume {where}: unknown status {stored.status!r}")
     if stored.checkpoint is None:
         raise RunUpError(f"cannot resume {where}: it holds no committed segment")
+    _check_state_basis(stored.attrs.get("state_basis"), meta.attrs["state_basis"], where)
     return stored.checkpoint
 
 
