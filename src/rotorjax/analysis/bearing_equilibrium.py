@@ -1,7 +1,7 @@
 """Static equilibrium of a film or of a floating ring bearing under a static load.
 
-Static short-bearing relations (Xd = Yd = 0; ../shared/design/PHYSICS.md, "Static
-special case"; Childs 1993, ch. 3): the load capacity W = k |w| eps sqrt(pi^2 q + 16 eps^2)
+Static short-bearing relations (Xd = Yd = 0 in rotorjax.model.films;
+Childs 1993, ch. 3): the load capacity W = k |w| eps sqrt(pi^2 q + 16 eps^2)
 / q^2 with k = mu R L^3 / (4 C^2), q = 1 - eps^2, and the attitude angle between the load
 line and the eccentricity, tan(phi) = pi sqrt(q) / (4 eps), the eccentricity leading the
 load by phi in the spin direction. In the variable s = eps / sqrt(q) (eps = s / sqrt(1 + s^2))

@@ -1,8 +1,7 @@
 """Sub 1 / Sub 2 / Sub 3: the subsynchronous regimes of a floating-ring-bearing run-up.
 
-Method of ../shared/design/PHYSICS.md ("Waterfall and Sub 1 / 2 / 3 identification"),
-after the seed paper, Sec. 3.1.1 and Fig. 3, and Schweizer (2009), "Dynamics and
-stability of turbocharger rotors", Arch. Appl. Mech. 80:
+Method (described below) after Schweizer et al., Sec. 3.1.1 and Fig. 3, and Schweizer
+(2009), "Dynamics and stability of turbocharger rotors", Arch. Appl. Mech. 80:
 
 1. Waterfalls (same windows for all, :mod:`rotorjax.analysis.waterfall`) of the
    compressor and turbine journal whirl, of the inner-film relative motion

@@ -1,7 +1,6 @@
 """Waterfall diagrams: short-time Fourier transform of a whirl signal over rotor speed.
 
-The method is the one of ../shared/design/PHYSICS.md ("Waterfall and Sub 1 / 2 / 3
-identification"): the STFT of the complex whirl signal ``z = x + i y`` (two-sided, so
+The method: the STFT of the complex whirl signal ``z = x + i y`` (two-sided, so
 that forward whirl lies at positive and backward whirl at negative frequency), a Hann
 window, 75 % overlap, and each window mapped to the rotor speed at its centre. For a
 ramp of rate ``a`` [Hz/s] a window of ``1 / sqrt(a)`` seconds balances the frequency

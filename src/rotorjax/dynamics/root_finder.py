@@ -4,7 +4,7 @@ diffrax 0.7.2's ``VeryChord.terminate`` returns ``nonlinear_divergence`` wheneve
 or more iterations have run and the iterate has not yet converged, even when it is
 not terminating; optimistix's loop stops on any non-successful result, so every
 implicit stage is cut off after two chord iterations and the step is rejected
-(see ../shared/design/NUMERICS.md: 126,502 instead of 8,071 steps on the prototype;
+(docs/numerics.md, "Solvers": about 10x more steps on stiff Van der Pol;
 upstream fix: diffrax PR #754 / optimistix PR #230).
 
 ``ConvergingChord`` keeps VeryChord's per-step linearisation and its convergence

@@ -236,16 +236,22 @@ class LinearisedODETerm(dfx.ODETerm):
     then eliminates them from every linear solve (:func:`_kinematic_solver`)."""
 
 
-def _own_kinematics(terms):
-    """``(z_index, v_index, rate)`` of a (possibly wrapped) LinearisedODETerm, else None;
-    ``rate`` carries the integration direction (dy/ds = d f)."""
+def _unwrap(terms):
+    """The term inside diffeqsolve's direction wrappers, and the integration direction."""
     direction = 1
     while isinstance(terms, WrapTerm):
         direction = direction * terms.direction
         terms = terms.term
-    if not isinstance(terms, LinearisedODETerm) or terms.kinematics is None:
+    return terms, direction
+
+
+def _own_kinematics(terms):
+    """``(z_index, v_index, rate)`` of a (possibly wrapped) LinearisedODETerm, else None;
+    ``rate`` carries the integration direction (dy/ds = d f)."""
+    term, direction = _unwrap(terms)
+    if not isinstance(term, LinearisedODETerm) or term.kinematics is None:
         return None
-    z_index, v_index, rate = terms.kinematics
+    z_index, v_index, rate = term.kinematics
     return np.asarray(z_index), np.asarray(v_index), direction * rate
 
 
@@ -287,13 +293,10 @@ def _own_linearisation(terms, t, y, args):
     diffeqsolve wraps terms for the integration direction d (internal time s = d t):
     dy/ds = d f(d s), so the Jacobian is d J and the time derivative d^2 f_t = f_t.
     """
-    direction = 1
-    while isinstance(terms, WrapTerm):
-        direction = direction * terms.direction
-        terms = terms.term
-    if not isinstance(terms, LinearisedODETerm):
+    term, direction = _unwrap(terms)
+    if not isinstance(term, LinearisedODETerm):
         return None
-    f, jac, dfdt = terms.linearise(direction * t, y, args)
+    f, jac, dfdt = term.linearise(direction * t, y, args)
     return direction * f, direction * jac, dfdt
 
 

@@ -3,7 +3,7 @@
 ``solve_window`` is the pure, jit-able kernel that ``run_up`` calls once per
 segment; users call it directly to ``vmap`` over unbalances or design parameters
 or to differentiate a response (forward mode is the cheaper default for a few
-parameters, see ../shared/design/NUMERICS.md, "Transforms").
+parameters, see docs/numerics.md).
 """
 
 import diffrax as dfx

@@ -5,7 +5,7 @@ acceleration ``domega`` [rad/s^2] and the rotation angle ``angle`` [rad]
 (the integral of omega from t = 0). All three enter the equations of motion:
 ``Omega G`` (gyroscopic), ``dOmega/dt K_acc`` (angular acceleration) and the
 unbalance force ``U (Omega^2 (cos, sin)(phi) + dOmega/dt (sin, -cos)(phi))``
-(see ../shared/design/PHYSICS.md, "Rotor with variable speed").
+(derivation of the unbalance force in rotorjax.model.disk).
 """
 
 import abc

@@ -8,7 +8,7 @@ the reduced housing, with every constant matrix precomputed. Its
 constraint equation is left (the paper's index-2 DAE becomes an ODE because the
 bearing couplings are force elements and the reduced bases are independent).
 
-Equations (SI; see docs/conventions.md and ../shared/design/PHYSICS.md):
+Equations (SI; see docs/conventions.md and docs/numerics.md):
 
     rotor:    M q'' + (C + Omega G) q' + (K + Omega' K_acc) q
                   = f_unbalance(t) + f_gravity + J^T F_inner,journal

@@ -11,7 +11,7 @@ with p = 0 at z = +-L/2 gives p = (3 mu / h^3)(z^2 - L^2/4)(w dh/dth + 2 dh/dt).
 Guembel's condition keeps p+ = max(p, 0), a positive arc exactly pi wide, and the
 force on ``a`` is F = -R int int p+ (cos th, sin th) dth dz. Its closed form in
 Cartesian variables (Capone; Adiletta et al.), free of any 1/eps, is
-(../shared/design/PHYSICS.md, "Film force")::
+(derived in Adiletta et al. 1996; checked against quadrature in tests/test_films.py)::
 
     u = w X - 2 Yd,  v = w Y + 2 Xd,  rho = sqrt(u^2 + v^2)
     s1 = 2 (X Xd + Y Yd) / rho,  s2 = -(X u + Y v) / rho,  q = 1 - eps^2

@@ -3,8 +3,8 @@
 The ring has two translations and a spin. The inner film lies between the journal
 (member a) and the ring (member b) with effective speed w_J + w_R; the outer film
 between the ring (a) and the bearing bore (b, non-rotating, possibly moving with a
-flexible housing) with effective speed w_R (../shared/design/PHYSICS.md, "Frames and
-symbols"). The ring spin obeys I_R dw_R/dt = T_ring = T_b,inner + T_a,outer: the inner
+flexible housing) with effective speed w_R (docs/conventions.md,
+"Films"). The ring spin obeys I_R dw_R/dt = T_ring = T_b,inner + T_a,outer: the inner
 film drags the ring forward, the outer film brakes it. A semi-floating ring is pinned
 against rotation (w_R = 0); the pin then carries ``-ring_torque``.
 
