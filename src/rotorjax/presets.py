@@ -2,7 +2,8 @@
 
 ``reference_rotor``: a small passenger-car turbocharger rotor, 0.20 kg and 130 mm long,
 with the masses and positions of the project's starting parameter set (compressor
-wheel 35 g at 15 mm, journals at 50 and 80 mm, turbine wheel 95 g at 110 mm, shaft about 70 g, z from the compressor nose).
+wheel 35 g at 15 mm, journals at 50 and 80 mm, turbine wheel 95 g at 110 mm, shaft
+about 70 g, z from the compressor nose).
 """
 
 from typing import NamedTuple
