@@ -189,6 +189,24 @@ def test_every_error_of_a_file_is_reported_at_once(tmp_path):
                            "probes.turbine_end")
 
 
+@pytest.mark.parametrize("housing, words", [
+    ({"builtin": "truck", "modes": 4, "cutoff_hz": -1.0,
+      "params": {"wall": 3, "compressor_material": "aluminium"}},
+     ("5 errors", "unknown key 'modes'", "cutoff_hz", "unknown housing 'truck'",
+      "housing.params: unknown key 'wall'", "compressor_material: must be a table")),
+    ({**FE_HOUSING, "max_modes": 2.5, "damping_ratio": -0.1, "clamped": 3,
+      "mounts": {"a": {"node": 1.5, "stiffness": 0.0}}},
+     ("6 errors", "max_modes", "damping_ratio", "clamped", "mounts.a.node",
+      "mounts.a.stiffness", "housing.fe_file: cannot read")),
+])
+def test_every_error_of_the_housing_table_is_reported_at_once(housing, words, tmp_path):
+    path = tmp_path / "model.toml"
+    path.write_text(dump_toml(BASE | {"housing": housing}))
+    result = runner.invoke(app, ["run-up", "--config", str(path), "--out", str(tmp_path / "o"),
+                                 "--coupling", "decoupled"])
+    _expect_one_line_error(result, *words)
+
+
 def test_implausible_values_warn_and_load(recwarn):
     from rotorjax.io.config import ConfigWarning, model_from_dict
 

@@ -47,3 +47,24 @@ def test_one_core_moves_every_thread_and_restores_the_affinity():
     finally:
         stop.set()
         worker.join()
+
+
+def test_the_compiled_solve_has_no_host_callback_so_the_persistent_cache_keeps_it():
+    # JAX's persistent compilation cache stores no program with host callbacks; the
+    # solve's only ones were diffrax's checks of the sample times.
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+
+    import rotorjax as rj
+    from rotorjax.dynamics.solve import solve_window
+    from rotorjax.presets import jeffcott_floating_ring
+
+    system = rj.build_system(jeffcott_floating_ring())
+    profile = rj.ConstantSpeed(300.0)
+    ts = jnp.linspace(1e-3, 1e-2, 10)
+    jaxpr = str(jax.make_jaxpr(
+        lambda y: solve_window(system, profile, y, 0.0, 1e-2, ts).y_end)(system.initial_state()))
+    assert "callback" not in jaxpr
+    with pytest.raises(ValueError, match="sample times must increase inside"):
+        solve_window(system, profile, system.initial_state(), 0.0, 1e-2, np.flip(ts))

@@ -6,10 +6,14 @@ or to differentiate a response (forward mode is the cheaper default for a few
 parameters, see docs/numerics.md).
 """
 
+import contextlib
+
 import diffrax as dfx
 import equinox as eqx
+import equinox._errors as _eqx_errors
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from rotorjax.dynamics.root_finder import ConvergingChord
 from rotorjax.dynamics.rosenbrock import LinearisedODETerm, Rodas4, Rodas5P
@@ -118,8 +122,42 @@ def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | Non
     contact, max steps, dt below dtmin, ...).
     """
     settings = SolverSettings() if settings is None else settings
+    _check_sample_times(t0, t1, ts)
     times = (jnp.asarray(t, dtype=float) for t in (t0, t1, ts))
-    return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings)
+    with _checks_without_host_callbacks():
+        return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings)
+
+
+def _check_sample_times(t0, t1, ts):
+    """Sample times increasing inside [t0, t1] (checked here where they are concrete;
+    under a transform, the solve's own check turns bad times into NaN samples)."""
+    if any(isinstance(t, jax.core.Tracer) for t in (t0, t1, ts)):
+        return
+    ts = np.asarray(ts, dtype=float)
+    if np.any(np.diff(ts) <= 0.0) or np.any((ts < float(t0)) | (ts > float(t1))):
+        raise ValueError(f"sample times must increase inside [t0, t1] = [{float(t0)}, "
+                         f"{float(t1)}]; got {ts.min()} ... {ts.max()} ({ts.size} times)")
+
+
+@contextlib.contextmanager
+def _checks_without_host_callbacks():
+    """Trace the solve with equinox's runtime checks returning NaN instead of raising.
+
+    The only such checks in the solve are diffrax's of the sample times (increasing,
+    inside [t0, t1]; ``sample_grid`` makes them so). Raising needs a host callback in
+    the compiled program, and JAX's persistent compilation cache stores no program
+    with host callbacks: with the checks as NaN, a second run of the same model loads
+    its compiled solve instead of compiling it again (tests/test_runtime.py). A bad
+    sample time gives NaN samples, which the run-up reports as a non-finite state.
+    equinox reads ``EQX_ON_ERROR`` once at import; its module value is what tracing uses.
+    """
+    saved = _eqx_errors.EQX_ON_ERROR
+    if saved == "raise":
+        _eqx_errors.EQX_ON_ERROR = "nan"
+    try:
+        yield
+    finally:
+        _eqx_errors.EQX_ON_ERROR = saved
 
 
 def _channels_at(system, profile, times, states, y_fill):

@@ -309,7 +309,31 @@ def _table(value, where):
 def _only_keys(table, allowed, where):
     unknown = [k for k in table if k not in allowed]
     if unknown:
-        raise ConfigError(f"{where}: unknown key {unknown[0]!r}; allowed: {', '.join(allowed)}")
+        keys = ", ".join(repr(k) for k in unknown)
+        raise ConfigError(f"{where}: unknown key{'s' * (len(unknown) > 1)} {keys}; allowed: "
+                          f"{', '.join(allowed)}")
+
+
+class _Errors:
+    """Every ConfigError of independent checks, raised together (as the other tables)."""
+
+    def __init__(self):
+        self.messages = []
+
+    def attempt(self, check, *args):
+        """``check(*args)``, or None with its error kept."""
+        try:
+            return check(*args)
+        except ConfigError as error:
+            self.messages.extend(getattr(error, "messages", None) or [str(error)])
+            return None
+
+    def raise_any(self):
+        if self.messages:
+            n = len(self.messages)
+            error = ConfigError(f"{n} error{'s' * (n > 1)}: " + "; ".join(self.messages))
+            error.messages = list(self.messages)
+            raise error
 
 
 def _is_number(value):
@@ -349,35 +373,42 @@ def _frame_params(table):
 
     defaults = HousingFrameParams()
     fields = [f.name for f in dataclasses.fields(HousingFrameParams)]
-    _only_keys(table, fields, "housing.params")
+    errors = _Errors()
+    errors.attempt(_only_keys, table, fields, "housing.params")
     values = {}
     for name, value in table.items():
-        where = f"housing.params.{name}"
-        default = getattr(defaults, name)
-        if isinstance(default, Material):
-            values[name] = _build(where, Material, dict(_table(value, where)))
-        elif isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise ConfigError(f"{where}: must be true or false, got {value!r}")
-            values[name] = value
-        else:
-            array = np.asarray(value, dtype=object)
-            if array.shape != np.shape(default) or not all(_is_number(v) for v in array.flat):
-                shape = "a number" if np.ndim(default) == 0 else \
-                    f"a list of {np.size(default)} numbers"
-                raise ConfigError(f"{where}: must be {shape}, got {value!r}")
-            values[name] = np.asarray(value, dtype=float)
+        if name in fields:
+            values[name] = errors.attempt(_frame_param, name, value, getattr(defaults, name))
+    errors.raise_any()
     return _build("housing.params", HousingFrameParams, values)
+
+
+def _frame_param(name, value, default):
+    where = f"housing.params.{name}"
+    if isinstance(default, Material):
+        return _build(where, Material, dict(_table(value, where)))
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: must be true or false, got {value!r}")
+        return value
+    array = np.asarray(value, dtype=object)
+    if array.shape != np.shape(default) or not all(_is_number(v) for v in array.flat):
+        shape = "a number" if np.ndim(default) == 0 else f"a list of {np.size(default)} numbers"
+        raise ConfigError(f"{where}: must be {shape}, got {value!r}")
+    return np.asarray(value, dtype=float)
 
 
 def _builtin_housing(table):
     from rotorjax.model.housing_frame import build_housing_frame, housing_frame_mass
 
+    errors = _Errors()
     name = table["builtin"]
     if name not in BUILTIN_HOUSINGS:
-        raise ConfigError(f"housing.builtin: unknown housing {name!r}; choose from "
-                          f"{', '.join(BUILTIN_HOUSINGS)}")
-    params = _frame_params(_table(table.get("params", {}), "housing.params"))
+        errors.messages.append(f"housing.builtin: unknown housing {name!r}; choose from "
+                               f"{', '.join(BUILTIN_HOUSINGS)}")
+    params = errors.attempt(lambda: _frame_params(_table(table.get("params", {}),
+                                                         "housing.params")))
+    errors.raise_any()
     return build_housing_frame(params), float(housing_frame_mass(params))
 
 
@@ -410,23 +441,62 @@ def _read_fe(table, folder):
 
 
 def _fe_options(table, bearing_names):
-    """The keyword arguments of ``housing_from_fe`` from the ``[housing]`` table."""
+    """The keyword arguments of ``housing_from_fe`` from the ``[housing]`` table; every
+    error of the table at once."""
+    errors = _Errors()
+    shells = errors.attempt(_shells, table, bearing_names)
+    probes = errors.attempt(lambda: {
+        p: _node_spec(v, f"housing.probes.{p}", many=False)
+        for p, v in _table(table.get("probes", {}), "housing.probes").items()})
+    mounts = errors.attempt(_mounts, table.get("mounts", {}))
+    clamped = errors.attempt(_clamped, table.get("clamped", []))
+    sections = errors.attempt(_sections, table, probes or {})
+    ratio = errors.attempt(_damping_ratio, table)
+    errors.raise_any()
+    options = {"shells": shells, "probes": probes, "clamped": clamped, "mounts": mounts,
+               "sections": sections, "bearing_names": tuple(bearing_names)}
+    if ratio is not None:
+        options["damping_ratio"] = ratio
+    return options
+
+
+def _shells(table, bearing_names):
     shells = _table(_get(table, "shells", "housing"), "housing.shells")
     _only_keys(shells, bearing_names, "housing.shells")
     missing = [b for b in bearing_names if b not in shells]
     if missing:
         raise ConfigError(f"housing.shells: no interface for the bearings {missing}")
-    probes = _table(table.get("probes", {}), "housing.probes")
-    mounts = {}
-    for name, mount in _table(table.get("mounts", {}), "housing.mounts").items():
+    return {b: _node_spec(v, f"housing.shells.{b}") for b, v in shells.items()}
+
+
+def _mounts(table):
+    errors, mounts = _Errors(), {}
+    for name, mount in _table(table, "housing.mounts").items():
         where = f"housing.mounts.{name}"
-        mount = _table(mount, where)
-        _only_keys(mount, ("node", "stiffness"), where)
-        mounts[name] = (_node_spec(_get(mount, "node", where), f"{where}.node", many=False),
-                        _positive(_get(mount, "stiffness", where), f"{where}.stiffness"))
-    clamped = table.get("clamped", [])
+        mounts[name] = errors.attempt(_mount, mount, where)
+    errors.raise_any()
+    return mounts
+
+
+def _mount(mount, where):
+    mount = _table(mount, where)
+    errors = _Errors()
+    errors.attempt(_only_keys, mount, ("node", "stiffness"), where)
+    node = errors.attempt(lambda: _node_spec(_get(mount, "node", where), f"{where}.node",
+                                             many=False))
+    stiffness = errors.attempt(lambda: _positive(_get(mount, "stiffness", where),
+                                                 f"{where}.stiffness"))
+    errors.raise_any()
+    return node, stiffness
+
+
+def _clamped(clamped):
     if not isinstance(clamped, list):
         raise ConfigError(f"housing.clamped: must be a list of node sets, got {clamped!r}")
+    return tuple(_node_spec(c, f"housing.clamped[{i}]") for i, c in enumerate(clamped))
+
+
+def _sections(table, probes):
     sections = None
     if "sections" in table:
         sections = {}
@@ -440,54 +510,59 @@ def _fe_options(table, bearing_names):
     if missing:
         raise ConfigError(f"housing.sections: no sections {missing} to label the housing modes "
                           "by (name probes so, or give sections)")
-    options = {
-        "shells": {b: _node_spec(v, f"housing.shells.{b}") for b, v in shells.items()},
-        "probes": {p: _node_spec(v, f"housing.probes.{p}", many=False)
-                   for p, v in probes.items()},
-        "clamped": tuple(_node_spec(c, f"housing.clamped[{i}]") for i, c in enumerate(clamped)),
-        "mounts": mounts,
-        "sections": sections,
-        "bearing_names": tuple(bearing_names),
-    }
-    if "damping_ratio" in table:
-        ratio = table["damping_ratio"]
-        if not _is_number(ratio) or ratio < 0:
-            raise ConfigError(f"housing.damping_ratio: must be a number >= 0, got {ratio!r}")
-        options["damping_ratio"] = float(ratio)
-    return options
+    return sections
+
+
+def _damping_ratio(table):
+    if "damping_ratio" not in table:
+        return None
+    ratio = table["damping_ratio"]
+    if not _is_number(ratio) or ratio < 0:
+        raise ConfigError(f"housing.damping_ratio: must be a number >= 0, got {ratio!r}")
+    return float(ratio)
 
 
 def _reduction_options(table):
-    return {
-        "cutoff_hz": _positive(table.get("cutoff_hz", DEFAULT_CUTOFF_HZ), "housing.cutoff_hz"),
-        "max_modes": _count(table.get("max_modes", DEFAULT_MAX_MODES), "housing.max_modes"),
-        "n_modes": None if "n_modes" not in table else _count(table["n_modes"],
-                                                                "housing.n_modes"),
+    errors = _Errors()
+    options = {
+        "cutoff_hz": errors.attempt(_positive, table.get("cutoff_hz", DEFAULT_CUTOFF_HZ),
+                                    "housing.cutoff_hz"),
+        "max_modes": errors.attempt(_count, table.get("max_modes", DEFAULT_MAX_MODES),
+                                    "housing.max_modes"),
+        "n_modes": None if "n_modes" not in table else errors.attempt(
+            _count, table["n_modes"], "housing.n_modes"),
     }
+    errors.raise_any()
+    return options
 
 
 def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, float, dict]:
     """``(housing, mass_kg, reduction options)`` of a ``[housing]`` table (module docstring).
 
     ``bearing_names``: the model's bearings, which the housing's shells must match;
-    ``folder``: where a relative ``fe_file`` lies.
+    ``folder``: where a relative ``fe_file`` lies. Every error of the table is reported
+    at once (one ConfigError listing them), as for the other tables.
     """
     table = _table(table, "housing")
     if ("builtin" in table) == ("fe_file" in table):
         raise ConfigError("housing: give exactly one of 'builtin' (a built-in housing) or "
                           "'fe_file' (imported FE matrices)")
     builtin = "builtin" in table
-    _only_keys(table, _BUILTIN_KEYS if builtin else _FE_KEYS, "housing")
-    reduction = _reduction_options(table)
+    errors = _Errors()
+    errors.attempt(_only_keys, table, _BUILTIN_KEYS if builtin else _FE_KEYS, "housing")
+    reduction = errors.attempt(_reduction_options, table)
     if builtin:
         if tuple(bearing_names) != BEARINGS:
-            raise ConfigError(f"housing.builtin: its shells carry the bearings {BEARINGS}, "
-                              f"the model has {tuple(bearing_names)}")
-        return (*_builtin_housing(table), reduction)
+            errors.messages.append(f"housing.builtin: its shells carry the bearings {BEARINGS}, "
+                                   f"the model has {tuple(bearing_names)}")
+        built = errors.attempt(_builtin_housing, table)
+        errors.raise_any()
+        return (*built, reduction)
     from rotorjax.io.fe_import import housing_from_fe
 
-    options = _fe_options(table, bearing_names)
-    fe = _read_fe(table, folder)
+    options = errors.attempt(_fe_options, table, bearing_names)
+    fe = errors.attempt(_read_fe, table, folder)
+    errors.raise_any()
     housing = _build("housing", housing_from_fe, {
         "model": fe, **options, "cutoff_hz": reduction["cutoff_hz"],
         "max_modes": reduction["max_modes"]})
