@@ -125,6 +125,26 @@ def test_a_second_writer_is_refused_naming_the_process_holding_the_file(tmp_path
         pass
 
 
+def test_a_program_holding_the_file_open_delays_a_write_but_does_not_fail_it(tmp_path):
+    # Another program reading the file with HDF5's default file lock (h5py, HDFView):
+    # the writer waits for the lock instead of failing the run; rotorjax's own readers
+    # take no lock, so reading while a run writes never blocks it.
+    path = tmp_path / "run.h5"
+    writer = new_writer(path)
+    writer.append(*segment(0))
+    reader = subprocess.Popen(
+        [sys.executable, "-c", "import sys, time, h5py; f = h5py.File(sys.argv[1], 'r'); "
+         "print('open', flush=True); time.sleep(1.0)", str(path)],
+        stdout=subprocess.PIPE, text=True)
+    assert reader.stdout.readline().strip() == "open"
+    assert RunUpResult.load(path).data.sizes["time"] > 0  # no lock taken, none blocks
+    start = time.monotonic()
+    writer.append(*segment(1))
+    assert time.monotonic() - start > 0.3  # it waited for the lock
+    reader.wait(timeout=30)
+    _assert_same(RunUpResult.load(path), _uninterrupted(tmp_path / "ref.h5", 2))
+
+
 @pytest.mark.parametrize("content", [b"", b"garbage" * 100, b"\x89HDF\r\n\x1a\n" + b"\0" * 50])
 def test_garbage_and_truncated_files_are_one_clear_error(tmp_path, content):
     path = tmp_path / "bad.h5"

@@ -16,6 +16,7 @@ committed segment. A failed write (disk full) raises :class:`ResultWriteError` a
 
 import json
 import os
+import time
 from pathlib import Path
 
 import h5py
@@ -46,17 +47,34 @@ class ResultWriteError(RecorderError):
     """Writing a segment failed (e.g. disk full); the committed segments before it stay."""
 
 
+LOCK_WAIT_S = 30.0  # how long a write waits for readers holding HDF5's file lock
+
+
 def _open(path, mode="r"):
-    """``h5py.File``; an unreadable file raises ResultFileError naming it."""
-    try:
-        return h5py.File(path, mode)
-    except FileNotFoundError:
-        raise ResultFileError(f"{path}: no such result file") from None
-    except OSError as error:
-        if mode != "r" and isinstance(error, PermissionError):
-            raise ResultWriteError(f"cannot write {path}: {error}") from error
-        raise ResultFileError(f"{path}: not a readable run-up result file (not HDF5, "
-                              f"truncated or damaged: {error})") from None
+    """``h5py.File``; an unreadable file raises ResultFileError naming it.
+
+    Readers take no HDF5 file lock, so that reading a result while its run writes it
+    (a script watching the file, ``rotorjax`` on the folder) never makes a write fail;
+    what they read is bounded by the commit marker. A writer meeting another program's
+    lock waits up to :data:`LOCK_WAIT_S`, then fails as a write error (resumable).
+    """
+    deadline = time.monotonic() + LOCK_WAIT_S
+    while True:
+        try:
+            return h5py.File(path, mode, locking=False) if mode == "r" else h5py.File(path, mode)
+        except FileNotFoundError:
+            raise ResultFileError(f"{path}: no such result file") from None
+        except OSError as error:
+            if mode != "r" and "unable to lock file" in str(error):
+                if time.monotonic() < deadline:
+                    time.sleep(0.05)
+                    continue
+                raise ResultWriteError(f"cannot write {path}: another program holds its "
+                                       f"file lock ({error})") from error
+            if mode != "r" and isinstance(error, PermissionError):
+                raise ResultWriteError(f"cannot write {path}: {error}") from error
+            raise ResultFileError(f"{path}: not a readable run-up result file (not HDF5, "
+                                  f"truncated or damaged: {error})") from None
 
 
 def _committed(f, path):

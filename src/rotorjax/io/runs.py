@@ -11,7 +11,7 @@ from rotorjax.dynamics.recorder import MemoryRecorder
 from rotorjax.dynamics.runup import RunUpError, simulate
 from rotorjax.dynamics.solve import SolverSettings
 from rotorjax.dynamics.speed import AbstractSpeedProfile
-from rotorjax.io.results import HDF5Recorder, ResultFileError, RunUpResult
+from rotorjax.io.results import HDF5Recorder, ResultFileError, ResultWriteError, RunUpResult
 
 
 def run_up(
@@ -56,6 +56,8 @@ def run_up(
                            settings=settings, t_end=t_end, progress=progress,
                            where=str(path) if path is not None else "memory")
     except ResultFileError as error:
+        if resume is None:  # the file this run writes became unreadable under it
+            raise ResultWriteError(f"cannot write {path}: {error}") from error
         raise RunUpError(f"cannot resume {path}: {error}") from error
     finally:
         if path is not None:
