@@ -14,7 +14,6 @@ from rotorjax.io.config import (
 )
 from rotorjax.io.fe_import import housing_from_fe, read_fe_model, write_fe_model
 from rotorjax.io.solid_housing import solid_housing_model
-from rotorjax.model.housing import reduce_housing
 from rotorjax.model.housing_frame import (
     HousingFrameParams,
     build_housing_frame,
@@ -22,6 +21,7 @@ from rotorjax.model.housing_frame import (
 )
 from rotorjax.model.materials import Material
 from rotorjax.presets import passenger_car
+from rotorjax.reduction.housing import reduce_housing
 
 EXAMPLE = Path(__file__).parents[1] / "examples" / "turbocharger.toml"
 

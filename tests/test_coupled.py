@@ -8,7 +8,7 @@ from test_runup import SETTINGS, small_turbocharger
 
 import rotorjax as rj
 from rotorjax.analysis.housing_summary import coupled_housing_response
-from rotorjax.model.housing import reduce_housing
+from rotorjax.reduction.housing import reduce_housing
 
 PROFILE = rj.LinearRamp(60.0, 60.0, 0.1)
 

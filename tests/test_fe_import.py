@@ -16,7 +16,7 @@ from rotorjax.io.fe_import import (
     write_fe_model,
 )
 from rotorjax.io.solid_housing import solid_housing_model
-from rotorjax.model.housing import reduce_housing
+from rotorjax.reduction.housing import reduce_housing
 from rotorjax.reduction.sparse_craig_bampton import sparse_craig_bampton
 
 SHELLS = {"compressor": "bore_compressor", "turbine": "bore_turbine"}

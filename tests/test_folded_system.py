@@ -73,8 +73,8 @@ def test_folded_field_and_linearisation_equal_the_readable_equations(variant):
 
 
 def test_folded_field_of_a_coupled_system():
-    from rotorjax.model.housing import reduce_housing
     from rotorjax.model.housing_frame import passenger_car_housing
+    from rotorjax.reduction.housing import reduce_housing
 
     model = eqx.tree_at(lambda m: m.housing, small_turbocharger(unbalance=3e-7),
                         reduce_housing(passenger_car_housing(), n_modes=6),

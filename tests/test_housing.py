@@ -10,7 +10,8 @@ import scipy.linalg
 
 import rotorjax as rj
 from rotorjax.model.beam_frame import BeamFrame, circular_tube, frame_dof_names, frame_matrices
-from rotorjax.model.housing import Housing, reduce_housing
+from rotorjax.model.housing import Housing
+from rotorjax.reduction.housing import reduce_housing
 
 N_EL = 12
 

@@ -9,8 +9,9 @@ import xarray as xr
 from scipy.integrate import solve_ivp
 from test_housing import make_housing
 
+from rotorjax.analysis.housing_summary import decoupled_housing_response
 from rotorjax.dynamics.housing_response import housing_response
-from rotorjax.model.housing import reduce_housing
+from rotorjax.reduction.housing import reduce_housing
 
 DT = 1.0 / 20_000.0
 N_T = 600
@@ -96,7 +97,7 @@ def test_dataset_input_jit_and_grad(reduced):
          "speed_hz": (("time",), 300.0 + 4000.0 * t)},
         coords={"time": t, "bearing": ["compressor", "turbine"], "axis": ["x", "y"]},
     )
-    from_data = housing_response(reduced, data)
+    from_data = decoupled_housing_response(reduced, data)
     direct = housing_response(reduced, forces, DT, clearance_outer=C_O)
     scale = float(jnp.abs(direct.shell_disp).max())
     np.testing.assert_allclose(from_data.shell_disp, direct.shell_disp, atol=1e-9 * scale)

@@ -96,10 +96,10 @@ from rotorjax.model.beam_frame import frame_matrices as frame_matrices  # noqa: 
 from rotorjax.model.housing import Housing as Housing  # noqa: E402
 from rotorjax.model.housing import HousingGeometry as HousingGeometry  # noqa: E402
 from rotorjax.model.housing import HousingModeLabels as HousingModeLabels  # noqa: E402
-from rotorjax.model.housing import HousingModes as HousingModes  # noqa: E402
-from rotorjax.model.housing import ReducedHousing as ReducedHousing  # noqa: E402
+from rotorjax.reduction.housing import HousingModes as HousingModes  # noqa: E402
+from rotorjax.reduction.housing import ReducedHousing as ReducedHousing  # noqa: E402
 from rotorjax.model.housing import label_housing_modes as label_housing_modes  # noqa: E402
-from rotorjax.model.housing import reduce_housing as reduce_housing  # noqa: E402
+from rotorjax.reduction.housing import reduce_housing as reduce_housing  # noqa: E402
 from rotorjax.model.housing_frame import HousingFrameParams as HousingFrameParams  # noqa: E402
 from rotorjax.model.housing_frame import build_housing_frame as build_housing_frame  # noqa: E402
 from rotorjax.model.housing_frame import passenger_car_housing as passenger_car_housing  # noqa: E402

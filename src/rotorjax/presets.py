@@ -140,9 +140,9 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
     turbine end. Gravity 9.81 m/s^2 along -y. ``housing=True`` attaches the reduced
     ``passenger_car_housing`` (for ``run_up(..., coupling="coupled")``).
     """
-    from rotorjax.model.housing import reduce_housing
     from rotorjax.model.housing_frame import passenger_car_housing
     from rotorjax.model.turbocharger import Turbocharger
+    from rotorjax.reduction.housing import reduce_housing
 
     return Turbocharger(
         rotor=reference_rotor(),

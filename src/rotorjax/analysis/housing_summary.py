@@ -17,6 +17,19 @@ from rotorjax.model.housing import label_housing_modes
 from rotorjax.reduction.modal import modal_analysis
 
 
+def decoupled_housing_response(reduced_housing, result) -> HousingResponse:
+    """Drive ``reduced_housing`` with the shell forces recorded by a rigid-shell run-up
+    (a ``RunUpResult`` or its Dataset, docs/results.md: ``shell_force``, ``time``,
+    ``clearance_outer``, ``speed_hz``)."""
+    data = as_dataset(result)
+    if "shell_force" not in data:
+        raise ValueError("result: the run-up Dataset has no 'shell_force' (docs/results.md)")
+    return housing_response(
+        reduced_housing, data["shell_force"].transpose("time", "bearing", "axis").values,
+        times=data["time"].values, clearance_outer=data["clearance_outer"].values,
+        speed_hz=data["speed_hz"].values if "speed_hz" in data else None)
+
+
 def coupled_housing_response(result) -> HousingResponse:
     """The bearing-shell and housing-probe motion recorded by a coupled run-up."""
     data = as_dataset(result)
@@ -39,7 +52,7 @@ def housing_analysis(result, housing, reduced_housing, subsync, coupling: str):
     ``result``. Returns ``(response, labels, resonances)``.
     """
     if coupling == "decoupled":
-        response = housing_response(reduced_housing, result)
+        response = decoupled_housing_response(reduced_housing, result)
     elif coupling == "coupled":
         response = coupled_housing_response(result)
     else:

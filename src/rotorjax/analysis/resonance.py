@@ -29,9 +29,9 @@ from jaxtyping import Array, Float
 from rotorjax.analysis.waterfall import (
     DEFAULT_OVERLAP,
     default_window_s,
-    sample_step,
     signal_waterfall,
 )
+from rotorjax.model.validation import sample_step
 
 DEFAULT_MIN_PROMINENCE = 0.1  # of the largest dominant-line amplitude
 DEFAULT_ORDER_TOLERANCE = 0.04  # relative frequency mismatch to call a line 1x or Sub n

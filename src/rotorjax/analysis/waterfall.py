@@ -34,6 +34,8 @@ import numpy as np
 import xarray as xr
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from rotorjax.model.validation import sample_step
+
 DEFAULT_OVERLAP = 0.75
 HANN_MAIN_LOBE_BINS = 2
 """Half-width of the Hann main lobe in bins (Harris 1978, Table I): bins this close to
@@ -494,17 +496,6 @@ def as_dataset(data) -> xr.Dataset:
     if not isinstance(dataset, xr.Dataset):
         raise ValueError(f"data: expected an xarray.Dataset or a RunUpResult, got {type(data)}")
     return dataset
-
-
-def sample_step(time_s: np.ndarray) -> float:
-    """The sample step of a uniformly sampled time axis (ValueError otherwise)."""
-    steps = np.diff(np.asarray(time_s, dtype=float))
-    if steps.size == 0:
-        raise ValueError("time: needs at least two samples")
-    dt = float(np.median(steps))
-    if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt + 1e-12:
-        raise ValueError("time: the STFT needs uniformly sampled, increasing time")
-    return dt
 
 
 def default_window_s(time_s: np.ndarray, speed_hz: np.ndarray) -> float:

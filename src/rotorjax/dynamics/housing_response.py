@@ -2,7 +2,7 @@
 
 The paper's Sec. 3.1.2: the oil-film forces of a rigid-shell run-up act on the bearing
 shells of the housing alone. The reduced housing is linear with classical damping, so
-in its modal form (:meth:`rotorjax.model.housing.ReducedHousing.modes`) each mode is one
+in its modal form (:meth:`rotorjax.reduction.housing.ReducedHousing.modes`) each mode is one
 damped oscillator
 
     eta'' + 2 zeta w eta' + w^2 eta = p(t),   p = sum_(b, a) gain[b, a] F[b, a](t),
@@ -30,8 +30,7 @@ import numpy as np
 import xarray as xr
 from jaxtyping import Array, Float
 
-from rotorjax.analysis.waterfall import as_dataset, sample_step
-from rotorjax.model.validation import is_concrete
+from rotorjax.model.validation import is_concrete, sample_step
 
 DIRECTIONS = ("x", "y", "z")
 INITIAL_STATES = ("static", "rest")
@@ -145,36 +144,16 @@ class HousingResponse(eqx.Module):
         return plot_housing_response(self, path_or_figure, kind=kind, **kwargs)
 
 
-def _from_record(shell_forces, dt, times, clearance_outer, speed_hz):
-    """(forces, time, dt, C_o, speed) from an array or a run-up Dataset / RunUpResult."""
-    record = shell_forces if isinstance(shell_forces, xr.Dataset) else getattr(
-        shell_forces, "data", None)
-    if isinstance(record, xr.Dataset):
-        data = as_dataset(record)
-        if "shell_force" not in data:
-            raise ValueError("shell_forces: the Dataset has no 'shell_force' (docs/results.md)")
-        forces = data["shell_force"].transpose("time", "bearing", "axis").values
-        times = data["time"].values
-        if clearance_outer is None and "clearance_outer" in data:
-            clearance_outer = data["clearance_outer"].values
-        if speed_hz is None and "speed_hz" in data:
-            speed_hz = data["speed_hz"].values
-    else:
-        forces = shell_forces
-    forces = jnp.asarray(forces, dtype=float)
+def _sampling(forces, dt, times):
+    """(times, dt) of uniformly sampled forces from ``dt`` or ``times``."""
     if times is not None:
         times = jnp.asarray(times, dtype=float)
-        if is_concrete(times):
-            dt = sample_step(np.asarray(times))
-        else:
-            dt = times[1] - times[0]
+        dt = sample_step(np.asarray(times)) if is_concrete(times) else times[1] - times[0]
     elif dt is None:
-        raise ValueError("housing_response: give dt or times (or a Dataset with a time axis)")
+        raise ValueError("housing_response: give dt or times")
     else:
         times = jnp.arange(forces.shape[0]) * dt
-    if clearance_outer is None:
-        raise ValueError("housing_response: clearance_outer (C_o) is needed to normalise")
-    return forces, times, dt, clearance_outer, speed_hz
+    return times, dt
 
 
 def housing_response(reduced_housing, shell_forces, dt=None, *, times=None,
@@ -182,17 +161,20 @@ def housing_response(reduced_housing, shell_forces, dt=None, *, times=None,
     """Drive ``reduced_housing`` with recorded shell forces; see the module docstring.
 
     ``shell_forces``: an array ``(time, bearing, axis)`` [N] of the outer film's force
-    ON each bearing shell, or a run-up ``xarray.Dataset`` / ``RunUpResult`` following
-    docs/results.md (its ``shell_force``, ``time``, ``clearance_outer`` and
-    ``speed_hz`` are used). Sampling: ``dt`` or ``times`` (uniform). ``clearance_outer``
-    C_o, a scalar or one per bearing. ``initial``: ``"static"`` (equilibrium with the
-    first force sample) or ``"rest"``. jit-able and differentiable with respect to
-    the housing and the forces (with array input).
+    ON each bearing shell (of a run-up result:
+    :func:`rotorjax.analysis.housing_summary.decoupled_housing_response`). Sampling:
+    ``dt`` or ``times`` (uniform). ``clearance_outer`` C_o, a scalar or one per bearing.
+    ``initial``: ``"static"`` (equilibrium with the first force sample) or ``"rest"``.
+    jit-able and differentiable with respect to the housing and the forces.
     """
     if initial not in INITIAL_STATES:
         raise ValueError(f"initial: {initial!r}, expected one of {INITIAL_STATES}")
-    forces, times, dt, clearance_outer, speed_hz = _from_record(
-        shell_forces, dt, times, clearance_outer, speed_hz)
+    forces = jnp.asarray(shell_forces, dtype=float)
+    if forces.ndim != 3:
+        raise ValueError(f"shell_forces: shape {forces.shape}, expected (n_time, bearing, 2)")
+    times, dt = _sampling(forces, dt, times)
+    if clearance_outer is None:
+        raise ValueError("housing_response: clearance_outer (C_o) is needed to normalise")
     n_bearing = len(reduced_housing.bearing_names)
     if forces.ndim != 3 or forces.shape[1:] != (n_bearing, 2) or forces.shape[0] < 2:
         raise ValueError(f"shell_forces: shape {forces.shape}, expected (n_time >= 2, "

@@ -71,17 +71,12 @@ import numpy as np
 from rotorjax.model.disk import Disk, Unbalance
 from rotorjax.model.films import Film
 from rotorjax.model.floating_ring import FloatingRingBearing
-from rotorjax.model.housing import (
-    BEARINGS,
-    DEFAULT_CUTOFF_HZ,
-    DEFAULT_MAX_MODES,
-    Housing,
-    reduce_housing,
-)
+from rotorjax.model.housing import BEARINGS, Housing
 from rotorjax.model.materials import Material
 from rotorjax.model.rotor import Rotor
 from rotorjax.model.shaft import Shaft
 from rotorjax.model.turbocharger import Turbocharger
+from rotorjax.reduction.housing import DEFAULT_CUTOFF_HZ, DEFAULT_MAX_MODES, reduce_housing
 
 TABLES = ("rotor", "bearings", "probes", "model", "housing")
 BUILTIN_HOUSINGS = ("passenger-car",)

@@ -44,13 +44,8 @@ import scipy.io
 import scipy.sparse
 import scipy.sparse.linalg
 
-from rotorjax.model.housing import (
-    BEARINGS,
-    DEFAULT_CUTOFF_HZ,
-    DEFAULT_DAMPING_RATIO,
-    Housing,
-    HousingGeometry,
-)
+from rotorjax.model.housing import BEARINGS, DEFAULT_DAMPING_RATIO, Housing, HousingGeometry
+from rotorjax.reduction.housing import DEFAULT_CUTOFF_HZ
 from rotorjax.reduction.sparse_craig_bampton import (
     DEFAULT_MAX_MODES,
     require_positive_definite,

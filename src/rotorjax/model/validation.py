@@ -49,3 +49,14 @@ def require_node_index(field: str, node) -> None:
 def as_float(value):
     """Converter for float leaves: a float64 array (tracers pass through)."""
     return jnp.asarray(value, dtype=float)
+
+
+def sample_step(time_s: np.ndarray) -> float:
+    """The sample step of a uniformly sampled time axis (ValueError otherwise)."""
+    steps = np.diff(np.asarray(time_s, dtype=float))
+    if steps.size == 0:
+        raise ValueError("time: needs at least two samples")
+    dt = float(np.median(steps))
+    if not dt > 0 or np.max(np.abs(steps - dt)) > 1e-6 * dt + 1e-12:
+        raise ValueError("time: the STFT needs uniformly sampled, increasing time")
+    return dt

@@ -6,8 +6,9 @@ saves to ``path`` when one is given and returns the Figure.
 
 import numpy as np
 
-from rotorjax.analysis.waterfall import default_window_s, sample_step, signal_waterfall
+from rotorjax.analysis.waterfall import default_window_s, signal_waterfall
 from rotorjax.model.housing import label_mode_shapes, real_mode_shapes, undamped_modes
+from rotorjax.model.validation import sample_step
 from rotorjax.plots.runup import DEFAULT_MAX_POINTS, envelope_decimate
 
 N_MODES_SHOWN = 4
