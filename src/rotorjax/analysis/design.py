@@ -369,21 +369,11 @@ class HousingDesign(eqx.Module):
         ]
 
     def plot(self, target=None):
-        """Followed eigenfrequencies over the steps, with the band and its margin shaded."""
-        from rotorjax.plots._target import draw_on
+        """Followed eigenfrequencies over the steps; see
+        :func:`rotorjax.plots.design.plot_design`."""
+        from rotorjax.plots.design import plot_design
 
-        def draw(ax):
-            low, high = (float(v) for v in self.objective.band)
-            margin = float(self.objective.margin_hz)
-            ax.axhspan(low - margin, high + margin, color="0.9", label="band + margin")
-            ax.axhspan(low, high, color="C1", alpha=0.3, label="excitation band")
-            for i, name in enumerate(self.objective.mode_names):
-                ax.plot(np.asarray(self.frequencies_hz[:, i]), label=name)
-            ax.set_xlabel("optimisation step")
-            ax.set_ylabel("eigenfrequency [Hz]")
-            ax.legend(fontsize="small")
-
-        return draw_on(target, draw)
+        return plot_design(self, target)
 
 
 def optimise_housing(params: HousingFrameParams, band, *, names=DESIGN_PARAMETERS,

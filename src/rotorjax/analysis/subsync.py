@@ -142,30 +142,11 @@ class SubsyncResult(eqx.Module):
         return None
 
     def plot(self, target=None):
-        """Regime whirl frequencies over rotor speed, with the 1x line. Returns the Axes.
+        """Regime whirl frequencies over rotor speed; see
+        :func:`rotorjax.plots.subsync.plot_regimes`."""
+        from rotorjax.plots.subsync import plot_regimes
 
-        ``target``: Axes, a file path or None (see rotorjax.plots._target).
-        """
-        from rotorjax.plots._target import draw_on
-
-        def draw(ax):
-            ax.plot(self.speed_hz, self.speed_hz, "k--", lw=0.8, label="1x")
-            for row, (regime, colour) in enumerate(zip(REGIMES, ("C0", "C1", "C2"))):
-                ax.plot(
-                    self.speed_hz,
-                    self.freq_hz[row],
-                    ".",
-                    ms=3,
-                    color=colour,
-                    label=f"Sub {regime[-1]}",
-                )
-            ax.set_xlabel("rotor speed [Hz]")
-            ax.set_ylabel("whirl frequency [Hz]")
-            ax.set_xlim(self.speed_hz.min(), self.speed_hz.max())
-            ax.set_ylim(0, self.speed_hz.max())
-            ax.legend(loc="upper left", fontsize="small")
-
-        return draw_on(target, draw)
+        return plot_regimes(self, target)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

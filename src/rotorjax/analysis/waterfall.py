@@ -296,7 +296,7 @@ class WaterfallResult(eqx.Module):
         found = self.line_peak(order * self.speed_hz)
         return jnp.where(found.found, found.amplitude, 0.0)
 
-    def _freq_slice(self, freq_range_hz, scale):
+    def freq_slice(self, freq_range_hz, scale):
         freq = np.asarray(self.freq_hz)
         if freq_range_hz is None:
             top = 1.2 * float(np.max(np.asarray(self.speed_hz)))
@@ -306,98 +306,17 @@ class WaterfallResult(eqx.Module):
             raise ValueError(f"freq_range_hz: {freq_range_hz} contains no frequency bin")
         return freq[keep], scale * np.asarray(self.amplitude)[:, keep]
 
-    def _label(self, ax, unit):
-        unit = self.unit if unit is None else unit
-        ax.set_title(self.channel, fontsize="small")
-        return f"amplitude [{unit}]" if unit else "amplitude"
+    def plot_top(self, target=None, **options):
+        """Top view (paper Fig. 3(d)); see :func:`rotorjax.plots.waterfall.plot_top`."""
+        from rotorjax.plots.waterfall import plot_top
 
-    def plot_top(
-        self,
-        target=None,
-        *,
-        freq_range_hz=None,
-        dynamic_range=1e4,
-        orders=(1.0,),
-        scale=1.0,
-        unit=None,
-    ):
-        """Top view (paper Fig. 3(d)): whirl frequency vs rotor speed, log colour scale.
+        return plot_top(self, target, **options)
 
-        ``target``: Axes, a file path or None (see rotorjax.plots._target).
-        ``freq_range_hz``: None shows +-1.2 x the top speed. The colour scale spans
-        ``dynamic_range`` below the maximum; the lines ``f = order * speed`` for
-        ``orders`` are drawn dashed. Amplitudes are drawn times ``scale`` and labelled
-        ``unit`` (e.g. ``scale=1e6, unit="um"``). Returns the Axes.
-        """
-        from matplotlib.colors import LogNorm
+    def plot_3d(self, target=None, **options):
+        """3D waterfall (paper Fig. 3(c)); see :func:`rotorjax.plots.waterfall.plot_3d`."""
+        from rotorjax.plots.waterfall import plot_3d
 
-        from rotorjax.plots._target import draw_on
-
-        freq, amplitude = self._freq_slice(freq_range_hz, scale)
-        speed = np.asarray(self.speed_hz)
-        top = float(np.nanmax(amplitude)) if amplitude.size else 0.0
-        top = top if np.isfinite(top) and top > 0 else 1.0  # an empty or all-zero map
-
-        def draw(ax):
-            mesh = ax.pcolormesh(
-                freq,
-                speed,
-                np.maximum(amplitude, top / dynamic_range),
-                shading="nearest",
-                norm=LogNorm(vmin=top / dynamic_range, vmax=top),
-                cmap="viridis",
-                rasterized=True,
-            )
-            for order in orders:
-                ax.plot(order * speed, speed, "r--", lw=0.8, label=f"{order:g}x")
-            ax.set_xlim(freq[0], freq[-1])
-            ax.set_ylim(speed.min(), speed.max())
-            ax.set_xlabel("whirl frequency [Hz]")
-            ax.set_ylabel("rotor speed [Hz]")
-            ax.figure.colorbar(mesh, ax=ax, label=self._label(ax, unit))
-            if orders:
-                ax.legend(loc="upper left", fontsize="small")
-
-        return draw_on(target, draw)
-
-    def plot_3d(
-        self,
-        target=None,
-        *,
-        freq_range_hz=None,
-        max_lines=120,
-        max_points=1500,
-        scale=1.0,
-        unit=None,
-    ):
-        """3D waterfall (paper Fig. 3(c)): one amplitude line per window over frequency.
-
-        At most ``max_lines`` windows (evenly chosen) and ``max_points`` frequency points
-        per line (the maximum of each group of bins, so peaks survive) are drawn.
-        ``target``: 3D Axes, a file path or None; ``freq_range_hz``, ``scale``, ``unit``
-        as in :meth:`plot_top`. Returns the Axes.
-        """
-        from matplotlib import colormaps
-
-        from rotorjax.plots._target import draw_on
-
-        freq, amplitude = self._freq_slice(freq_range_hz, scale)
-        group = max(1, math.ceil(freq.size / max_points))
-        n_groups = freq.size // group
-        freq = freq[: n_groups * group].reshape(n_groups, group).mean(axis=1)
-        amplitude = amplitude[:, : n_groups * group].reshape(-1, n_groups, group).max(axis=2)
-        speed = np.asarray(self.speed_hz)
-        rows = np.unique(np.linspace(0, speed.size - 1, min(max_lines, speed.size)).astype(int))
-        colours = colormaps["viridis"](np.linspace(0, 1, rows.size))
-
-        def draw(ax):
-            for colour, row in zip(colours, rows):
-                ax.plot(freq, np.full_like(freq, speed[row]), amplitude[row], color=colour, lw=0.6)
-            ax.set_xlabel("whirl frequency [Hz]")
-            ax.set_ylabel("rotor speed [Hz]")
-            ax.set_zlabel(self._label(ax, unit))
-
-        return draw_on(target, draw, projection="3d")
+        return plot_3d(self, target, **options)
 
 
 @eqx.filter_jit

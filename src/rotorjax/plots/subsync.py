@@ -1,0 +1,24 @@
+"""The Sub 1/2/3 regimes over rotor speed (a :class:`rotorjax.SubsyncResult`)."""
+
+from rotorjax.analysis.subsync import REGIMES
+from rotorjax.plots._target import draw_on
+
+
+def plot_regimes(result, target=None):
+    """Regime whirl frequencies over rotor speed, with the 1x line. Returns the Axes.
+
+    ``target``: Axes, a file path or None (see rotorjax.plots._target).
+    """
+
+    def draw(ax):
+        ax.plot(result.speed_hz, result.speed_hz, "k--", lw=0.8, label="1x")
+        for row, (regime, colour) in enumerate(zip(REGIMES, ("C0", "C1", "C2"))):
+            ax.plot(result.speed_hz, result.freq_hz[row], ".", ms=3, color=colour,
+                    label=f"Sub {regime[-1]}")
+        ax.set_xlabel("rotor speed [Hz]")
+        ax.set_ylabel("whirl frequency [Hz]")
+        ax.set_xlim(result.speed_hz.min(), result.speed_hz.max())
+        ax.set_ylim(0, result.speed_hz.max())
+        ax.legend(loc="upper left", fontsize="small")
+
+    return draw_on(target, draw)
