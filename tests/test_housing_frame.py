@@ -7,15 +7,13 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
+from rotorjax.analysis.housing_tuning import TUNED_PARAMETERS, nodal_points, tune_housing_frame
 from rotorjax.model.housing import label_housing_modes, undamped_modes
 from rotorjax.model.housing_frame import (
-    TUNED_PARAMETERS,
     HousingFrameParams,
     build_housing_frame,
     housing_frame_mass,
-    nodal_points,
     passenger_car_housing,
-    tune_housing_frame,
 )
 
 PAPER = {"Mode-in I": (371.0, "x"), "Mode-in II": (526.0, "y"), "Mode-out I": (917.0, "x")}

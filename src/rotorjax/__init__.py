@@ -103,7 +103,7 @@ from rotorjax.reduction.housing import reduce_housing as reduce_housing  # noqa:
 from rotorjax.model.housing_frame import HousingFrameParams as HousingFrameParams  # noqa: E402
 from rotorjax.model.housing_frame import build_housing_frame as build_housing_frame  # noqa: E402
 from rotorjax.model.housing_frame import passenger_car_housing as passenger_car_housing  # noqa: E402
-from rotorjax.model.housing_frame import tune_housing_frame as tune_housing_frame  # noqa: E402
+from rotorjax.analysis.housing_tuning import tune_housing_frame as tune_housing_frame  # noqa: E402
 from rotorjax.plots.housing import plot_housing_modes as plot_housing_modes  # noqa: E402
 from rotorjax.plots.housing import plot_housing_response as plot_housing_response  # noqa: E402
 from rotorjax.reduction.sparse_craig_bampton import (  # noqa: E402

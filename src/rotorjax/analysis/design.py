@@ -54,7 +54,7 @@ from tqdm.auto import tqdm
 
 from rotorjax.analysis.resonance import shell_waterfall
 from rotorjax.analysis.subsync import REGIMES
-from rotorjax.model.housing import label_mode_shapes, undamped_modes
+from rotorjax.model.housing import label_mode_shapes, most_similar_modes, undamped_modes
 from rotorjax.model.housing_frame import (
     HousingFrameParams,
     build_housing_frame,
@@ -200,15 +200,14 @@ def followed_modes(params: HousingFrameParams, reference_shapes):
     """``(frequencies_hz, index)`` of the modes of ``build_housing_frame(params)`` most
     like ``reference_shapes`` ``(n_dof, n_modes)``.
 
-    Each reference picks the mode of largest mass-weighted overlap ``|phi_ref^T M phi|``
-    (the modal assurance criterion weighted by the mass matrix, Allemang, "The modal
-    assurance criterion -- twenty years of use and abuse", Sound and Vibration 37(8),
-    2003), so a mode keeps its identity when it crosses another one (Mode-in I rising
-    past Mode-in II). The choice is piecewise constant, the frequency differentiable.
+    Each reference picks its most similar mode
+    (:func:`rotorjax.model.housing.most_similar_modes`), so a mode keeps its identity
+    when it crosses another one (Mode-in I rising past Mode-in II). The choice is
+    piecewise constant, the frequency differentiable.
     """
     housing = build_housing_frame(params)
     omega, shapes = undamped_modes(housing.M, housing.K)
-    index = jnp.argmax(jnp.abs(reference_shapes.T @ housing.M @ shapes), axis=1)
+    index = most_similar_modes(housing.M, reference_shapes, shapes)
     return omega[index] / (2.0 * jnp.pi), index
 
 

@@ -290,3 +290,14 @@ def label_housing_modes(housing, modal_result, sections=("compressor", "turbine"
     """Labels of the modes of ``rotorjax.modal_analysis(housing)``."""
     return label_mode_shapes(housing, modal_result.frequencies_hz, modal_result.mode_shapes,
                              sections)
+
+
+def most_similar_modes(M, reference_shapes, shapes):
+    """Index of the mode in ``shapes`` ``(n_dof, n)`` most like each column of
+    ``reference_shapes`` ``(n_dof, m)``: the largest mass-weighted overlap
+    ``|phi_ref^T M phi|`` (the modal assurance criterion weighted by the mass matrix,
+    Allemang, "The modal assurance criterion -- twenty years of use and abuse", Sound
+    and Vibration 37(8), 2003). A mode so followed keeps its identity where it crosses
+    another one. Works on NumPy and JAX arrays (under jit: piecewise constant)."""
+    overlap = abs(reference_shapes.T @ M @ shapes)
+    return overlap.argmax(axis=1)
