@@ -2,7 +2,7 @@
 
 Checks: Friswell et al. Ex. 5.5.1 (eps = 0.2663), the closed-form load capacity and attitude
 angle, force balance with the nonlinear film kernel (an independent check of the solve),
-the ring speed ratio formula of PHYSICS.md at a vanishing load, and the transforms.
+the ring speed ratio formula of docs/physics.md at a vanishing load, and the transforms.
 """
 
 import jax

@@ -25,7 +25,7 @@ from rotorjax.model.films import (
     short_bearing_force,
 )
 
-MU, R, L, C = 6e-3, 3.5e-3, 4.5e-3, 12e-6  # the turbocharger inner film (PHYSICS.md)
+MU, R, L, C = 6e-3, 3.5e-3, 4.5e-3, 12e-6  # the turbocharger inner film (docs/physics.md starting set)
 K = MU * R * L**3 / (4 * C**2)
 N_THETA = 16384
 THETA = np.arange(N_THETA) * (2 * np.pi / N_THETA)
@@ -48,7 +48,7 @@ def _quadrature(X, Y, Xd, Yd, w_a, w_b):
 
     force = -R * np.stack([(p_plus * cos * weights).sum((1, 2)), (p_plus * sin * weights).sum((1, 2))], -1)
     # Wall shear on a (y = 0) and on b (y = h) of u(y) = U_a + (U_b - U_a) y/h + dp/dx (y^2 - y h)/(2 mu),
-    # dx = R dth; Couette over the full 2 pi film (PHYSICS.md), torque = R * shear * area R dth dz.
+    # dx = R dth; Couette over the full 2 pi film (docs/physics.md), torque = R * shear * area R dth dz.
     dp_dx = (np.roll(p_plus, -1, axis=2) - np.roll(p_plus, 1, axis=2)) / (2 * D_THETA * R)
     couette = MU * R * (w_b - w_a) / h
     tau_a = couette - h / 2 * dp_dx
@@ -93,7 +93,7 @@ def test_closed_form_force_and_torques_match_quadrature_of_the_pressure_field():
 @pytest.mark.parametrize("eps", [0.05, 0.3, 0.7, 0.95])
 @pytest.mark.parametrize("w", [800.0, -1500.0])
 def test_static_force_components_load_capacity_and_attitude_angle(eps, w):
-    """Xd = Yd = 0: radial and tangential components in closed form (PHYSICS.md, static case)."""
+    """Xd = Yd = 0: radial and tangential components in closed form (docs/physics.md, "Static case")."""
     beta = 0.7
     e_hat = np.array([np.cos(beta), np.sin(beta)])
     ahead = np.sign(w) * np.array([-np.sin(beta), np.cos(beta)])  # 90 deg ahead in the spin direction

@@ -1,6 +1,6 @@
 """FloatingRingBearing: the two films in series, the ring torque, contact detection.
 
-Parameters: the turbocharger bearing of PHYSICS.md ("starting parameter set").
+Parameters: the turbocharger bearing of docs/physics.md (the starting set of "Passenger-car parameter set").
 """
 
 import dataclasses
@@ -27,7 +27,7 @@ R_O, L_O, C_O, MU_O = 5.75e-3, 5.5e-3, 29e-6, 10e-3
 INNER, OUTER = Film(R_I, L_I, C_I, MU_I), Film(R_O, L_O, C_O, MU_O)
 BEARING = FloatingRingBearing(node=6, inner=INNER, outer=OUTER, ring_mass=2.5e-3, ring_inertia=5.7e-8)
 W_J = 2 * np.pi * 1500.0
-# Ring speed ratio at vanishing eccentricity (PHYSICS.md), from the raw parameters.
+# Ring speed ratio at vanishing eccentricity (docs/physics.md), from the raw parameters.
 RSR = 1 / (1 + (MU_O / MU_I) * (L_O / L_I) * (R_O / R_I) ** 3 * (C_I / C_O))
 
 STATE = dict(

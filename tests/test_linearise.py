@@ -3,7 +3,7 @@
 Frames. Friswell et al., *Dynamics of Rotating Machines*, Ex. 5.5.1 (short bearing) use x
 horizontal, y vertical with the load on -y, h = C - x cos th - y sin th and the shaft
 spinning from x toward y: exactly our lab frame and spin sense, so their K and C compare
-entry by entry with no remapping. The dimensionless table of PHYSICS.md uses xi along the
+entry by entry with no remapping. The dimensionless table of docs/physics.md uses xi along the
 static load (here -y) and eta = xi turned +90 degrees in the spin direction (here +x for a
 positive spin, -x for a negative one), with K = (W/C) k and D = (W/(C |w|)) c.
 """
@@ -32,7 +32,7 @@ TABLE = np.array([
 
 
 def _analytical(eps):
-    """Short-bearing coefficients (PHYSICS.md): [[k_xixi, k_xieta], [k_etaxi, k_etaeta]], c likewise."""
+    """Short-bearing coefficients (docs/physics.md): [[k_xixi, k_xieta], [k_etaxi, k_etaeta]], c likewise."""
     q = 1 - eps**2
     h0 = (np.pi**2 * q + 16 * eps**2) ** -1.5
     k = np.array([

@@ -25,7 +25,7 @@ GRAVITY = 9.81
 
 
 def small_turbocharger(gravity=GRAVITY, unbalance=0.0, wheel_masses=(0.035, 0.095)):
-    """A 0.2 kg rotor on two floating ring bearings (PHYSICS.md starting set), 8 elements."""
+    """A 0.2 kg rotor on two floating ring bearings (docs/physics.md starting set), 8 elements."""
     z = np.array([0.0, 15.0, 32.5, 50.0, 65.0, 80.0, 95.0, 110.0, 130.0]) * 1e-3
     steel = rj.Material(E=211e9, G=81.2e9, rho=7810.0)
     shaft = rj.Shaft(nodes=z, outer_diameters=np.full(8, 8e-3), material=steel)

@@ -26,7 +26,7 @@ LOCK_FILE = ".rotorjax.lock"
 ROTOR_PRESETS = ("passenger-car",)
 COUPLINGS = ("rigid", "decoupled", "coupled")
 # Linear stand-in for the floating ring bearings in the modal command: the short-bearing
-# film stiffness mu |w| R L^3 / C^3 of the inner film (PHYSICS.md parameter set) is of
+# film stiffness mu |w| R L^3 / C^3 of the inner film (docs/physics.md parameter set) is of
 # order 1e6 N/m at 1 kHz; the damping is kept light so that every mode stays
 # underdamped and shows in the Campbell diagram.
 MODAL_BEARING_STIFFNESS = 1.0e6  # N/m, isotropic, both journals

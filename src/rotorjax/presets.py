@@ -47,7 +47,7 @@ _ELEMENT_LENGTH_MM = 5.0
 _WHEEL_SHAPE_FACTOR = 0.45
 _COMPRESSOR_WHEEL_DIAMETER = 0.044  # m (tuned, see passenger_car)
 _TURBINE_WHEEL_DIAMETER = 0.0385  # m (tuned, see passenger_car)
-_UNBALANCE = 1e-7  # kg m (0.1 g mm on each wheel, PHYSICS.md)
+_UNBALANCE = 1e-7  # kg m (0.1 g mm on each wheel, docs/physics.md)
 
 
 def wheel_inertias(mass, diameter, axial_length, shape_factor=_WHEEL_SHAPE_FACTOR):
@@ -116,15 +116,15 @@ def passenger_car_bearings(films: PassengerCarFilms = PASSENGER_CAR_FILMS):
 
 def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int = 8,
                   housing: bool = False):
-    """The paper's small passenger-car turbocharger (TARGETS.md): rotor in two floating rings.
+    """The paper's small passenger-car turbocharger (docs/targets.md): rotor in two floating rings.
 
     Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
-    Bearings: ``PASSENGER_CAR_FILMS`` (PHYSICS.md starting parameter set, C_i and L_o
+    Bearings: ``PASSENGER_CAR_FILMS`` (docs/physics.md, "Passenger-car parameter set"; C_i, L_o
     tuned).
 
     How it was tuned (the paper publishes no parameters; README "Reproduced numbers"
     has the measured table and the sensitivity runs): masses, positions and films are
-    the design notes' starting set. One-parameter run-ups (0 -> 3500 Hz in 2.5 s for
+    the starting set of docs/physics.md. One-parameter run-ups (0 -> 3500 Hz in 2.5 s for
     the trends, then the full 10 s ramp) over the inner film (C_i, L_i, mu_i), the
     outer film (C_o, L_o, R_o, mu_o), the ring mass and the wheel inertias showed that
     only the wheel inertias improve every target at once: larger polar and diametral

@@ -41,9 +41,9 @@ from rotorjax.analysis.waterfall import (
 
 REGIMES = ("sub1", "sub2", "sub3")
 INNER_BAND = (0.25, 0.8)
-"""Inner-film whirl band, x rotor speed: near (Omega + w_R) / 2 (PHYSICS.md)."""
+"""Inner-film whirl band, x rotor speed: near (Omega + w_R) / 2 (docs/physics.md)."""
 OUTER_BAND = (0.04, 0.22)
-"""Outer-film whirl band, x rotor speed: near w_R / 2 (PHYSICS.md)."""
+"""Outer-film whirl band, x rotor speed: near w_R / 2 (docs/physics.md)."""
 CONICAL_PHASE_DEG = 90.0
 DEFAULT_THRESHOLD = 0.05
 DEFAULT_MIN_WINDOWS = 4

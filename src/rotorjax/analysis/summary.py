@@ -6,7 +6,7 @@ from rotorjax._version import __version__
 from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.analysis.waterfall import as_dataset
 
-# Rotor speeds [Hz] at which the paper quotes the Sub 2 whirl frequency (TARGETS.md).
+# Rotor speeds [Hz] at which the paper quotes the Sub 2 whirl frequency (docs/targets.md).
 SUB2_REPORT_SPEEDS_HZ = (630.0, 2170.0)
 RING_SPEED_REPORT_HZ = 1000.0
 

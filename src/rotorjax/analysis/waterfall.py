@@ -508,7 +508,7 @@ def sample_step(time_s: np.ndarray) -> float:
 
 
 def default_window_s(time_s: np.ndarray, speed_hz: np.ndarray) -> float:
-    """``1 / sqrt(a)`` for the ramp rate ``a`` [Hz/s] (PHYSICS.md), at most 1/8 of the record.
+    """``1 / sqrt(a)`` for the ramp rate ``a`` [Hz/s] (docs/physics.md), at most 1/8 of the record.
 
     ``a`` is the least-squares slope of ``speed_hz`` over ``time_s``; for a constant
     speed the cap (:data:`MAX_WINDOW_FRACTION` of the duration) applies.

@@ -9,7 +9,7 @@ Positions are divided by ``length_scale`` (the smallest film clearance) and by a
 per-coordinate factor that makes each reduced rotor coordinate move the rotor by
 about one length scale; velocities are divided further by the reference spin speed
 ``omega_ref``, ring spins by ``omega_ref``. With every state of order one, one
-absolute tolerance fits all of them (NUMERICS.md: "states scaled by clearance").
+absolute tolerance fits all of them (docs/numerics.md, "State scaling").
 """
 
 import equinox as eqx

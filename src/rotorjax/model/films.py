@@ -20,7 +20,7 @@ Cartesian variables (Capone; Adiletta et al.), free of any 1/eps, is
     k = mu R L^3 / (4 C^2).
 
 The friction torques about each member's own centre are the Couette shear of a
-full film plus the moment of the Poiseuille shear (PHYSICS.md, "Friction torques")::
+full film plus the moment of the Poiseuille shear (docs/physics.md, "Friction torques")::
 
     T_a = 2 pi mu R^3 L (w_b - w_a) / (C sqrt q) - (C/2)(X F_y - Y F_x)
     T_b = 2 pi mu R^3 L (w_a - w_b) / (C sqrt q) - (C/2)(X F_y - Y F_x)

@@ -87,8 +87,8 @@ class FloatingRingBearing(eqx.Module):
     def centred_ring_speed_ratio(self) -> Float[Array, "..."]:
         """w_R / w_J at vanishing eccentricity (Couette torques only; 0 if semi-floating).
 
-        RSR = 1 / (1 + (mu_o/mu_i)(L_o/L_i)(R_o/R_i)^3 (C_i/C_o)) (PHYSICS.md,
-        "Friction torques and the ring speed").
+        RSR = 1 / (1 + (mu_o/mu_i)(L_o/L_i)(R_o/R_i)^3 (C_i/C_o)) (docs/physics.md,
+        "Ring speed ratio at vanishing eccentricity").
         """
         if self.semi_floating:
             return jnp.zeros_like(self.inner.couette_coefficient)
