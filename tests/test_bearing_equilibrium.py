@@ -12,13 +12,13 @@ import pytest
 
 import rotorjax as rj
 from rotorjax.analysis.bearing_equilibrium import (
-    STANDARD_GRAVITY,
     FilmEquilibrium,
     FloatingRingEquilibrium,
     static_equilibrium,
 )
 from rotorjax.model.films import Film, film_state
 from rotorjax.model.floating_ring import FloatingRingBearing
+from rotorjax.model.turbocharger import GRAVITY
 
 FRISWELL = Film(radius=0.05, length=0.03, clearance=1e-4, viscosity=0.1)
 R_I, L_I, C_I, MU_I = 3.5e-3, 4.5e-3, 12e-6, 6e-3
@@ -72,10 +72,10 @@ _ring_equilibrium = jax.jit(lambda bearing, load, speed_hz, gravity: static_equi
 
 @pytest.mark.parametrize("load, speed_hz", [(1.0, 200.0), (10.0, 20.0), (5.0, 3500.0)])
 def test_floating_ring_equilibrium_balances_forces_and_ring_torque(load, speed_hz):
-    eq = _ring_equilibrium(BEARING, load, speed_hz, STANDARD_GRAVITY)
+    eq = _ring_equilibrium(BEARING, load, speed_hz, GRAVITY)
     assert isinstance(eq, FloatingRingEquilibrium)
     f = BEARING.forces(eq.journal_position, ZERO, eq.journal_omega, eq.ring_position, ZERO, eq.ring_omega)
-    ring_weight = 2.5e-3 * STANDARD_GRAVITY
+    ring_weight = 2.5e-3 * GRAVITY
     np.testing.assert_allclose(f.on_journal, [0.0, load], atol=1e-10 * load)  # carries the journal load
     np.testing.assert_allclose(f.on_ring, [0.0, ring_weight], atol=1e-10 * load)  # and the ring weight
     np.testing.assert_allclose(f.on_shell, [0.0, -load - ring_weight], atol=1e-10 * load)
@@ -102,7 +102,7 @@ def test_unsolvable_cases_fail_loudly():
     with pytest.raises(ValueError, match="semi-floating"):
         static_equilibrium(semi, 1.0, 100.0)
     with pytest.raises(Exception, match="cannot drive the ring"):
-        _ring_equilibrium(BEARING, 100.0, 5.0, STANDARD_GRAVITY).ring_speed_ratio.block_until_ready()
+        _ring_equilibrium(BEARING, 100.0, 5.0, GRAVITY).ring_speed_ratio.block_until_ready()
     with pytest.raises(TypeError):
         static_equilibrium("film", 1.0, 100.0)
 
@@ -133,11 +133,11 @@ def test_vmap_over_bearings_and_implicit_gradient_of_the_ring_speed_ratio():
         return FloatingRingBearing(6, BEARING.inner, Film(R_O, L_O, c_o, mu_o), 2.5e-3, 5.7e-8)
 
     def ratio(mu_o, c_o):
-        return _ring_equilibrium(bearing(mu_o, c_o), 1.0, 500.0, STANDARD_GRAVITY).ring_speed_ratio
+        return _ring_equilibrium(bearing(mu_o, c_o), 1.0, 500.0, GRAVITY).ring_speed_ratio
 
     batch = jax.vmap(bearing)(mus, clearances)
     assert batch.outer.viscosity.shape == (5,)
-    ratios = jax.vmap(lambda b: _ring_equilibrium(b, 1.0, 500.0, STANDARD_GRAVITY).ring_speed_ratio)(batch)
+    ratios = jax.vmap(lambda b: _ring_equilibrium(b, 1.0, 500.0, GRAVITY).ring_speed_ratio)(batch)
     assert float(ratios[0]) == pytest.approx(float(ratio(MU_O, C_O)), rel=1e-10)
     g_mu, g_c = jax.jit(jax.grad(ratio, argnums=(0, 1)))(MU_O, C_O)
     assert float(g_mu) == pytest.approx(float(ratios[1] - ratios[2]) / (2 * h * MU_O), rel=1e-5)

@@ -14,10 +14,11 @@ import numpy as np
 import pytest
 
 import rotorjax as rj
-from rotorjax.analysis.bearing_equilibrium import STANDARD_GRAVITY, static_equilibrium
+from rotorjax.analysis.bearing_equilibrium import static_equilibrium
 from rotorjax.analysis.linearise import FilmCoefficients, FloatingRingCoefficients, linearise
 from rotorjax.model.films import Film
 from rotorjax.model.floating_ring import FloatingRingBearing
+from rotorjax.model.turbocharger import GRAVITY
 
 FRISWELL = Film(radius=0.05, length=0.03, clearance=1e-4, viscosity=0.1)
 
@@ -95,7 +96,7 @@ def test_floating_ring_films_each_match_the_short_bearing_formulas():
     w_j, w_r = float(eq.journal_omega), float(eq.ring_omega)
     cases = (
         (coefficients.inner, eq.eccentricity_inner, load, w_j + w_r, 12e-6),
-        (coefficients.outer, eq.eccentricity_outer, load + 2.5e-3 * STANDARD_GRAVITY, w_r, 29e-6),
+        (coefficients.outer, eq.eccentricity_outer, load + 2.5e-3 * GRAVITY, w_r, 29e-6),
     )
     for (K, C), eps, film_load, w, clearance in cases:
         k_ref, c_ref = _analytical(float(eps))

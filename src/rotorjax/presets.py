@@ -14,6 +14,7 @@ from rotorjax.model.disk import Disk, Unbalance
 from rotorjax.model.materials import Material
 from rotorjax.model.rotor import Rotor
 from rotorjax.model.shaft import Shaft
+from rotorjax.model.turbocharger import GRAVITY
 
 
 class ReferenceRotorNodes(NamedTuple):
@@ -181,7 +182,7 @@ class JeffcottFloatingRing(NamedTuple):
     outer_viscosity: float = 2 * 0.02
     ring_mass: float = 0.08
     ring_inertia: float = 20e-6
-    gravity: float = 9.81
+    gravity: float = GRAVITY
 
 
 JEFFCOTT_FLOATING_RING = JeffcottFloatingRing()

@@ -32,8 +32,8 @@ from jaxtyping import Array, Float
 
 from rotorjax.model.films import Film
 from rotorjax.model.floating_ring import FloatingRingBearing
+from rotorjax.model.turbocharger import GRAVITY
 
-STANDARD_GRAVITY = 9.80665
 """Standard acceleration of gravity [m/s^2] (CGPM 1901), for the ring weight."""
 
 _TWO_PI = 2.0 * np.pi
@@ -210,7 +210,7 @@ def static_equilibrium(
     load,
     speed_hz,
     *,
-    gravity: float = STANDARD_GRAVITY,
+    gravity: float = GRAVITY,
     rtol: float = 1e-12,
     atol: float = 1e-12,
     max_steps: int = 64,

@@ -75,7 +75,7 @@ from rotorjax.model.housing import BEARINGS, Housing
 from rotorjax.model.materials import Material
 from rotorjax.model.rotor import Rotor
 from rotorjax.model.shaft import Shaft
-from rotorjax.model.turbocharger import Turbocharger
+from rotorjax.model.turbocharger import GRAVITY, Turbocharger
 from rotorjax.reduction.housing import DEFAULT_CUTOFF_HZ, DEFAULT_MAX_MODES, reduce_housing
 
 TABLES = ("rotor", "bearings", "probes", "model", "housing")
@@ -607,7 +607,8 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
     model = _build("model", Turbocharger, {
         "rotor": rotor, "bearings": tuple(bearings), "bearing_names": tuple(names),
         "probe_nodes": tuple(int(n) for n in probes.values()), "probe_names": tuple(probes),
-        "n_modes": int(options.get("n_modes", 8)), "gravity": float(options.get("gravity", 9.81)),
+        "n_modes": int(options.get("n_modes", 8)),
+        "gravity": float(options.get("gravity", GRAVITY)),
         "housing": reduced,
     })
     return ModelFile(model, housing, mass)

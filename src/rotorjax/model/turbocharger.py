@@ -9,6 +9,8 @@ import equinox as eqx
 
 from rotorjax.model.validation import require_nonnegative
 
+GRAVITY = 9.81  # m/s^2, along -y: the default of every model, preset and model file
+
 
 class Turbocharger(eqx.Module):
     """Rotor + floating ring bearings + gravity + named probe points (+ optional housing).
@@ -35,7 +37,7 @@ class Turbocharger(eqx.Module):
     probe_names: tuple[str, ...] = eqx.field(static=True)
     bearing_names: tuple[str, ...] = eqx.field(static=True, default=("compressor", "turbine"))
     n_modes: int = eqx.field(static=True, default=8)
-    gravity: float = 9.81
+    gravity: float = GRAVITY
     housing: eqx.Module | None = None
 
     def __check_init__(self):
