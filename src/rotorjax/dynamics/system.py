@@ -33,6 +33,7 @@ sums of ``a``).
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import lineax as lx
 import numpy as np
 from jaxtyping import Array, Float
 
@@ -318,12 +319,19 @@ def _second_order_dynamics(M, stiffness_like, damping_like, inputs, scale):
     D^-1 M^-1 B / w0] @ [z..., v..., u].
     """
     w0 = OMEGA_REF
-    M_inv = jnp.linalg.inv(M)
+    mass = lx.MatrixLinearOperator(M, lx.positive_semidefinite_tag)
+
+    def mass_solve(rhs):
+        """M^-1 rhs (columns or a vector) by Cholesky (lineax), no explicit inverse."""
+        def solve(b):
+            return lx.linear_solve(mass, b, lx.Cholesky()).value
+        return solve(rhs) if rhs.ndim == 1 else jax.vmap(solve, in_axes=1, out_axes=1)(rhs)
+
     D, D_inv = scale[:, None], 1.0 / scale[:, None]
-    blocks = [-(D_inv * (M_inv @ K)) * D.T / w0 for K in stiffness_like]
-    blocks += [-(D_inv * (M_inv @ C)) * D.T for C in damping_like]
-    blocks += [D_inv * (M_inv @ inputs) / w0]
-    return jnp.concatenate(blocks, axis=1), M_inv
+    blocks = [-(D_inv * mass_solve(K)) * D.T / w0 for K in stiffness_like]
+    blocks += [-(D_inv * mass_solve(C)) * D.T for C in damping_like]
+    blocks += [D_inv * mass_solve(inputs) / w0]
+    return jnp.concatenate(blocks, axis=1), mass_solve
 
 
 def build_system(model, coupling: str = "rigid") -> RunUpSystem:
@@ -347,11 +355,11 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
     unbalance_basis = jnp.stack([rotor.unbalance_force(0.0, 1.0, 0.0),
                                  rotor.unbalance_force(0.5 * np.pi, 1.0, 0.0)], axis=1)
     inputs = jnp.concatenate([journal_rows.T, T.T @ unbalance_basis], axis=1)
-    rotor_dynamics, M_inv = _second_order_dynamics(
+    rotor_dynamics, mass_solve = _second_order_dynamics(
         reduced.M, [reduced.K, reduced.K_acc], [reduced.C, reduced.G], inputs, scale)
     gravity_field = jnp.array([-model.gravity if n.startswith("y") else 0.0 for n in names])
     gravity_force = T.T @ (rotor.M @ gravity_field)
-    rotor_constant = (M_inv @ gravity_force) / (scale * OMEGA_REF)
+    rotor_constant = mass_solve(gravity_force) / (scale * OMEGA_REF)
 
     housing_dynamics = shell_map = housing_probe_map = None
     n_h = 0
