@@ -121,3 +121,8 @@ from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E
 from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
 from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
 from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
+
+# --- listen, order tracks, export, ROSS import (issue 14) ---
+from rotorjax.io.export import export_results as export_results  # noqa: E402
+from rotorjax.io.housing_file import read_housing_response as read_housing_response  # noqa: E402
+from rotorjax.io.housing_file import write_housing_response as write_housing_response  # noqa: E402

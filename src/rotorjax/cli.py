@@ -283,6 +283,10 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             response, _, resonances = housing_analysis(
                 result, housing, model.housing, subsync, coupling)
             summary |= housing_summary(response, resonances)
+            if coupling == "decoupled":  # kept for listen / export / plots (coupled: in runup.h5)
+                from rotorjax.io.housing_file import HOUSING_FILE, write_housing_response
+
+                write_housing_response(response, out / HOUSING_FILE)
             response.plot(out / "housing_shells.png")
             if response.probe_names:
                 response.plot(out / "housing_probes.png", kind="probes")
@@ -413,3 +417,24 @@ def compare(
         (out / "comparison.json").write_text(json.dumps(comparison, indent=2))
         (out / "comparison.md").write_text(table)
     typer.echo(table)
+
+
+@app.command("export")
+def export_command(
+    folder: Annotated[Path, typer.Argument(help="results folder of a run-up (its runup.h5)")],
+    format: Annotated[str, typer.Option(help="netcdf (netCDF-4, h5netcdf) or zarr")] = "netcdf",
+    out: Annotated[Path | None, typer.Option(
+        help="file (netcdf) or folder (zarr) to write; default DIR/runup.nc or DIR/runup.zarr")
+    ] = None,
+) -> None:
+    """Every channel of a results folder (and its housing.h5) as netCDF or zarr, with units,
+    long names and the model and run description as attributes."""
+    from rotorjax.io.export import ExportError, export_results
+
+    try:
+        path = export_results(folder, format, out)
+    except ExportError as error:
+        fail(str(error))
+    except OSError as error:
+        fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
+    typer.echo(f"wrote {path}")
