@@ -51,6 +51,10 @@ def test_run_up_command_writes_result_figures_and_summary(tmp_path):
     assert 0.0 < summary["max_eccentricity_inner"] < 1.0
     assert (out / "runup.png").stat().st_size > 10_000
     assert (out / "subsynchronous.png").stat().st_size > 5_000
+    assert (out / "orders.png").stat().st_size > 10_000
+    tracks = summary["order_tracks"]
+    assert len(tracks["speed_hz"]) == len(tracks["line_hz"]["1x"]) > 0
+    assert "probe_disp[compressor_nose]" in tracks["amplitude_m"]
     loaded = rotorjax.RunUpResult.load(out / "runup.h5")
     assert loaded.status == "ok" and loaded.data.sizes["time"] > 10
 

@@ -126,3 +126,6 @@ from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
 from rotorjax.io.export import export_results as export_results  # noqa: E402
 from rotorjax.io.housing_file import read_housing_response as read_housing_response  # noqa: E402
 from rotorjax.io.housing_file import write_housing_response as write_housing_response  # noqa: E402
+from rotorjax.analysis.order_tracks import OrderTracks as OrderTracks  # noqa: E402
+from rotorjax.analysis.order_tracks import order_tracks as order_tracks  # noqa: E402
+from rotorjax.plots.orders import plot_order_tracks as plot_order_tracks  # noqa: E402

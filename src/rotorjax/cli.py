@@ -277,11 +277,13 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
         subsync = classify_subsynchronous(result)
         summary = runup_summary(result, subsync)
         summary["coupling"] = coupling
+        response, modes_hz = None, ()
         if coupling != "rigid":
             from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
 
-            response, _, resonances = housing_analysis(
+            response, labels, resonances = housing_analysis(
                 result, housing, model.housing, subsync, coupling)
+            modes_hz = labels.frequencies_hz
             summary |= housing_summary(response, resonances)
             if coupling == "decoupled":  # kept for listen / export / plots (coupled: in runup.h5)
                 from rotorjax.io.housing_file import HOUSING_FILE, write_housing_response
@@ -291,6 +293,9 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             if response.probe_names:
                 response.plot(out / "housing_probes.png", kind="probes")
         rj.plot_runup(result, out / "runup.png")
+        tracks = rj.order_tracks(result, subsync, response, housing_modes_hz=modes_hz)
+        summary["order_tracks"] = tracks.as_dict()
+        tracks.plot(out / "orders.png", waterfall=rj.waterfall(result, "probe_disp"))
         subsync.plot(out / "subsynchronous.png")
     except Exception as error:  # noqa: BLE001 -- a run too short or broken to analyse
         data = result.data
