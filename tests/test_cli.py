@@ -81,6 +81,13 @@ def test_run_up_command_decoupled_adds_housing_response_and_resonance_table(tmp_
     assert all(0.0 < v < 20.0 for v in deformation.values())
     assert (out / "housing_shells.png").stat().st_size > 10_000
     assert (out / "housing_probes.png").stat().st_size > 10_000
+    # the response is kept (housing.h5) and can be listened to without recomputing
+    housing = rotorjax.read_housing_response(out / "housing.h5")
+    assert housing.probe_names == ("compressor", "turbine")
+    assert "housing_disp[compressor].x" in summary["order_tracks"]["amplitude_m"]
+    result = runner.invoke(app, ["listen", str(out), "--out", str(out / "tone.wav")])
+    assert result.exit_code == 0, result.output
+    assert (out / "tone.wav").stat().st_size > 2 * 44100 * 0.25
 
 
 def test_model_files_cannot_run_coupled_yet(tmp_path):

@@ -129,3 +129,7 @@ from rotorjax.io.housing_file import write_housing_response as write_housing_res
 from rotorjax.analysis.order_tracks import OrderTracks as OrderTracks  # noqa: E402
 from rotorjax.analysis.order_tracks import order_tracks as order_tracks  # noqa: E402
 from rotorjax.plots.orders import plot_order_tracks as plot_order_tracks  # noqa: E402
+from rotorjax.analysis.audio import AudioClip as AudioClip  # noqa: E402
+from rotorjax.analysis.audio import render_audio as render_audio  # noqa: E402
+from rotorjax.io.audio import listen as listen  # noqa: E402
+from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
