@@ -133,3 +133,5 @@ from rotorjax.analysis.audio import AudioClip as AudioClip  # noqa: E402
 from rotorjax.analysis.audio import render_audio as render_audio  # noqa: E402
 from rotorjax.io.audio import listen as listen  # noqa: E402
 from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
+from rotorjax.io.ross_import import RossImportError as RossImportError  # noqa: E402
+from rotorjax.io.ross_import import from_ross as from_ross  # noqa: E402
