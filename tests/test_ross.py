@@ -6,10 +6,9 @@ torsional modes are filtered out by their mode shapes)."""
 
 import numpy as np
 import pytest
+import ross as rs  # the extra rotorjax[ross], part of the dev install
 
 import rotorjax as rj
-
-import ross as rs  # noqa: E402  (the extra rotorjax[ross], part of the dev install)
 
 SPEEDS_HZ = (0.0, 3500.0)
 N_COMPARED = 8
