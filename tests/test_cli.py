@@ -52,6 +52,9 @@ def test_run_up_command_writes_result_figures_and_summary(tmp_path):
     assert (out / "runup.png").stat().st_size > 10_000
     assert (out / "subsynchronous.png").stat().st_size > 5_000
     assert (out / "orders.png").stat().st_size > 10_000
+    # the long steps say what they do
+    for step in ("compiles the solver", "analysis: waterfalls", "figures: runup.png"):
+        assert step in result.output
     tracks = summary["order_tracks"]
     assert len(tracks["speed_hz"]) == len(tracks["line_hz"]["1x"]) > 0
     assert "probe_disp[compressor_nose]" in tracks["amplitude_m"]

@@ -90,3 +90,12 @@ def test_bad_folder_and_format_are_one_line_errors(tmp_path):
     (tmp_path / "runup.h5").write_text("garbage")
     result = runner.invoke(app, ["export", str(tmp_path)])
     assert result.exit_code == 2 and "not a readable run-up result" in result.output
+
+
+def test_quiet_prints_nothing_but_errors(folder, tmp_path):
+    result = runner.invoke(app, ["export", str(folder), "--out", str(tmp_path / "a.nc")])
+    assert result.exit_code == 0 and f"wrote {tmp_path / 'a.nc'}" in result.output
+    result = runner.invoke(app, ["--quiet", "export", str(folder), "--out", str(tmp_path / "b.nc")])
+    assert result.exit_code == 0 and result.output == "" and (tmp_path / "b.nc").is_file()
+    result = runner.invoke(app, ["-q", "export", str(tmp_path)])
+    assert result.exit_code == 2 and result.output.startswith("Error: ")

@@ -33,6 +33,14 @@ MODAL_BEARING_STIFFNESS = 1.0e6  # N/m, isotropic, both journals
 MODAL_BEARING_DAMPING = 30.0  # N s/m
 REPORT_SPEEDS_HZ = (0.0, 1000.0, 2000.0, 3500.0)
 N_REPORTED_MODES = 8
+_OUTPUT = {"quiet": False}
+
+
+def say(message: str) -> None:
+    """A progress or result message on stderr, unless ``rotorjax --quiet`` (errors and stop
+    messages are printed either way)."""
+    if not _OUTPUT["quiet"]:
+        typer.echo(message, err=True)
 
 
 @app.callback()
@@ -40,15 +48,19 @@ def main(
     compile_cache: Annotated[bool, typer.Option(
         help="keep compiled solves between runs (JAX's persistent cache in "
              "ROTORJAX_CACHE_DIR, default ~/.cache/rotorjax/jax)")] = True,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="print nothing but errors and stop messages (no progress bar, "
+                              "no step messages)")] = False,
 ) -> None:
     """rotorjax command line."""
+    _OUTPUT["quiet"] = quiet
     if compile_cache:
         from rotorjax._runtime import enable_compilation_cache
 
         try:
             enable_compilation_cache()
         except OSError as error:  # an unwritable cache folder only costs compile time
-            typer.echo(f"Warning: compilation cache off ({error})", err=True)
+            say(f"Warning: compilation cache off ({error})")
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT):
@@ -171,6 +183,7 @@ def run_up_command(
     if resume:
         _check_resumable(path)
     lock = _output_folder(out)
+    progress = progress and not _OUTPUT["quiet"]
     from rotorjax._runtime import one_core
     try:
         with one_core() if pin else contextlib.nullcontext():
@@ -191,8 +204,8 @@ def _add_threshold(summary_path, preset, config, coupling, speed_max):
         model, speed_max, "coupled" if coupling == "coupled" else "rigid")
     summary_path.write_text(json.dumps(summary, indent=2))
     found = summary["sub1_threshold"]
-    typer.echo(f"Sub 1 threshold (synchronous orbit): {found['status']}, "
-               f"{found['speed_hz']} Hz, whirl {found['whirl_frequency_hz']} Hz")
+    say(f"Sub 1 threshold (synchronous orbit): {found['status']}, "
+        f"{found['speed_hz']} Hz, whirl {found['whirl_frequency_hz']} Hz")
 
 
 def _check_resumable(path):
@@ -222,8 +235,12 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
         fail(f"--solver: {error}")
+    say("building the model" + (" and reducing the housing" if coupling != "rigid" else ""))
     model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
+    say(f"run-up 0 -> {speed_max:g} Hz ({'resuming ' + str(path) if resume else coupling}, "
+        f"{solver}): the first segment compiles the solver (about 10 s, kept in the compile "
+        "cache for later runs)")
     start = time.perf_counter()
     # The decoupled approach is a rigid-shell run-up first: its model has no housing, so
     # that `--coupling decoupled --resume` reuses a finished rigid run in --out.
@@ -248,9 +265,9 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     message = result.attr("run_info").get("message", "") if "run_info" in result.data.attrs \
         else ""
     if message and not progress:  # with progress, run_up has printed it
-        typer.echo(message)
-    typer.echo(f"status {result.status}: wrote {path}, figures and summary.json to {out} "
-               f"({summary['wall_time_s']:.0f} s)")
+        typer.echo(message, err=result.status != "ok")
+    say(f"status {result.status}: wrote {path}, figures and summary.json to {out} "
+        f"({summary['wall_time_s']:.0f} s)")
     if result.status != "ok":
         raise typer.Exit(EXIT_STOPPED)
 
@@ -274,6 +291,7 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
 
     info = result.attr("run_info") if "run_info" in result.data.attrs else {}
     try:
+        say("analysis: waterfalls and Sub 1/2/3")
         subsync = classify_subsynchronous(result)
         summary = runup_summary(result, subsync)
         summary["coupling"] = coupling
@@ -281,10 +299,14 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
         if coupling != "rigid":
             from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
 
+            say("housing response: " + ("the recorded shell forces drive the housing"
+                                        if coupling == "decoupled" else "from the coupled run")
+                + ", resonance peaks")
             response, labels, resonances = housing_analysis(
                 result, housing, model.housing, subsync, coupling)
             modes_hz = labels.frequencies_hz
             summary |= housing_summary(response, resonances)
+            say("figures: housing_shells.png, housing_probes.png")
             if coupling == "decoupled":  # kept for listen / export / plots (coupled: in runup.h5)
                 from rotorjax.io.housing_file import HOUSING_FILE, write_housing_response
 
@@ -292,6 +314,7 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             response.plot(out / "housing_shells.png")
             if response.probe_names:
                 response.plot(out / "housing_probes.png", kind="probes")
+        say("figures: runup.png, orders.png, subsynchronous.png")
         rj.plot_runup(result, out / "runup.png")
         tracks = rj.order_tracks(result, subsync, response, housing_modes_hz=modes_hz)
         summary["order_tracks"] = tracks.as_dict()
@@ -381,10 +404,10 @@ def modal(
         summary["housing"] = _housing_modes(housing, housing_mass, out / "housing_modes.png")
         written.append(out / "housing_modes.png")
     (out / "modal.json").write_text(json.dumps(summary, indent=2))
-    typer.echo(f"wrote {', '.join(map(str, written))} and {out / 'modal.json'}; critical "
-               "speeds [Hz]: " + ", ".join(f"{c:.0f}" for c in critical))
+    say(f"wrote {', '.join(map(str, written))} and {out / 'modal.json'}; critical "
+        "speeds [Hz]: " + ", ".join(f"{c:.0f}" for c in critical))
     if housing is not None:
-        typer.echo("housing modes [Hz]: " + ", ".join(
+        say("housing modes [Hz]: " + ", ".join(
             f"{m['name']} {m['frequency_hz']:.0f}" for m in summary["housing"]["modes"]))
 
 
@@ -442,7 +465,7 @@ def export_command(
         fail(str(error))
     except OSError as error:
         fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
-    typer.echo(f"wrote {path}")
+    say(f"wrote {path}")
 
 
 @app.command()
@@ -470,5 +493,5 @@ def listen(
         fail(str(error))
     except OSError as error:
         fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
-    typer.echo(f"wrote {out}: {clip.channel} {clip.quantity}, {clip.duration_s:.2f} s at "
-               f"{clip.rate} Hz (full scale {clip.scale:.3g} {clip.unit})")
+    say(f"wrote {out}: {clip.channel} {clip.quantity}, {clip.duration_s:.2f} s at "
+        f"{clip.rate} Hz (full scale {clip.scale:.3g} {clip.unit})")
