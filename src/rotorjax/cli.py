@@ -472,7 +472,8 @@ def export_command(
 def listen(
     folder: Annotated[Path, typer.Argument(help="results folder of a decoupled or coupled "
                                                 "run-up (or any run-up, for rotor probes)")],
-    out: Annotated[Path, typer.Option(help="WAV file to write")] = Path("runup.wav"),
+    out: Annotated[Path | None, typer.Option(help="WAV file to write (default DIR/runup.wav)")
+                   ] = None,
     channel: Annotated[str | None, typer.Option(
         help="housing:<point>:<x|y|z> (default: the first, compressor-side point in x), "
              "shell:<bearing>:<x|y> or probe:<probe>:<x|y>")] = None,
@@ -487,6 +488,7 @@ def listen(
 
     if not folder.is_dir():
         fail(f"FOLDER: {folder} is not a folder")
+    out = folder / "runup.wav" if out is None else out
     try:
         clip = write_clip(folder, out, channel, rate=rate, quantity=quantity)
     except (ResultFileError, ValueError) as error:
