@@ -80,6 +80,7 @@ def test_decoupled_housing_response_is_exported(folder, tmp_path):
         np.testing.assert_array_equal(read["housing_shell_disp"].values, response.shell_disp)
         assert read["housing_point_disp"].attrs["units"] == "m"
         assert list(read["housing_point"].values) == ["top"]
+        assert read.attrs["housing_response"].startswith("decoupled")
 
 
 def test_bad_folder_and_format_are_one_line_errors(tmp_path):

@@ -238,9 +238,10 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     say("building the model" + (" and reducing the housing" if coupling != "rigid" else ""))
     model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
-    say(f"run-up 0 -> {speed_max:g} Hz ({'resuming ' + str(path) if resume else coupling}, "
-        f"{solver}): the first segment compiles the solver (about 10 s, kept in the compile "
-        "cache for later runs)")
+    say(f"run-up 0 -> {speed_max:g} Hz ({coupling}, {solver}): " + (
+        f"continuing {path} (a finished run is reused as it is)" if resume else
+        "the first segment compiles the solver (about 10 s, kept in the compile cache for "
+        "later runs)"))
     start = time.perf_counter()
     # The decoupled approach is a rigid-shell run-up first: its model has no housing, so
     # that `--coupling decoupled --resume` reuses a finished rigid run in --out.

@@ -34,6 +34,8 @@ from rotorjax.analysis.waterfall import (
 )
 
 LINES = ("1x", "Sub 1", "Sub 2", "Sub 3")
+SIGNIFICANT_DIGITS = 5
+"""Digits kept in summary.json (the interpolated peak is good to ~1e-3 between bins)."""
 
 
 class OrderTracks(eqx.Module):
@@ -65,10 +67,12 @@ class OrderTracks(eqx.Module):
         return self.amplitude[self.channels.index(channel), self.lines.index(line)]
 
     def as_dict(self) -> dict:
-        """JSON-ready: speeds, line frequencies and each channel's tracks (None for NaN)."""
+        """JSON-ready: speeds, line frequencies and each channel's tracks (None for NaN),
+        to :data:`SIGNIFICANT_DIGITS` significant digits."""
 
         def listed(values):
-            return [None if not np.isfinite(v) else float(v) for v in np.asarray(values)]
+            return [None if not np.isfinite(v) else float(f"{v:.{SIGNIFICANT_DIGITS}g}")
+                    for v in np.asarray(values)]
 
         return {
             "speed_hz": listed(self.speed_hz),

@@ -9,6 +9,7 @@ housing response (``housing.h5``, :mod:`rotorjax.io.housing_file`) is added as t
 variables ``housing_shell_disp`` and ``housing_point_disp`` on the run-up's time axis.
 """
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -82,8 +83,11 @@ def export_dataset(result, housing: xr.Dataset | None = None) -> xr.Dataset:
     data = result.data.copy()
     if housing is not None:
         data = with_housing(data, housing)
-    attrs = {key: value if isinstance(value, (str, int, float)) else str(value)
-             for key, value in data.attrs.items()}
+        data.attrs["housing_response"] = "decoupled (housing.h5: the recorded shell forces " \
+            "drive the housing)"
+    # netCDF attributes are strings and numbers: anything else as JSON, as in runup.h5
+    attrs = {key: value if isinstance(value, str | int | float | np.number)
+             else json.dumps(value, default=str) for key, value in data.attrs.items()}
     attrs.setdefault("coupling", "rigid")
     attrs["title"] = "rotorjax run-up result"
     attrs["source"] = f"rotorjax {attrs.get('rotorjax_version', '')}".strip()
