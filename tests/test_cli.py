@@ -174,6 +174,13 @@ def test_run_up_command_coupled_records_the_housing_and_compares_with_decoupled(
     assert coupled["coupling"] == "coupled"
     assert (out / "housing_probes.png").stat().st_size > 10_000  # Fig. 8 from the coupled run
     assert all(0.0 < v < 20.0 for v in coupled["max_shell_deformation_percent"].values())
+    assert "housing_disp[turbine].z" in coupled["order_tracks"]["amplitude_m"]
+    # a coupled run is listened to from runup.h5 itself (no housing.h5)
+    assert not (out / "housing.h5").exists()
+    result = runner.invoke(app, ["listen", str(out), "--channel", "shell:turbine:y",
+                                 "--rate", "48000"])
+    assert result.exit_code == 0, result.output
+    assert (out / "runup.wav").stat().st_size > 2 * 48000 * 0.15
 
     peak = {"speed_hz": 630.0, "time_s": 1.8, "order": "Sub 2", "mode": "Mode-in I",
             "frequency_hz": 371.0, "mode_frequency_hz": 371.0, "amplitude_C_o": 0.1,

@@ -17,7 +17,8 @@ LATERAL = (0, 1, 3, 4)  # x, y, alpha, beta of ROSS's (x, y, z, alpha, beta, the
 
 def ross_lateral_hz(rotor, speed_hz, n):
     """The lowest ``n`` lateral damped natural frequencies [Hz] of ROSS's run_modal."""
-    modal = rotor.run_modal(speed=2 * np.pi * speed_hz, num_modes=4 * n, sparse=False)
+    # ROSS counts each mode's conjugate pair: 2 (n + 3) leaves room for axial / torsional modes
+    modal = rotor.run_modal(speed=2 * np.pi * speed_hz, num_modes=2 * (n + 3), sparse=False)
     shapes = np.abs(modal.evectors[: rotor.ndof]) ** 2
     lateral = np.isin(np.arange(rotor.ndof) % 6, LATERAL)
     fraction = shapes[lateral].sum(axis=0) / shapes.sum(axis=0)
@@ -91,3 +92,4 @@ def test_what_has_no_counterpart_is_one_clear_error():
                        rs.BearingElement(n=2, kxx=1e6, cxx=0.0)]
     with pytest.raises(rj.RossImportError, match="depends on the speed"):
         rj.from_ross(rotor(bearings=speed_dependent))
+
