@@ -315,12 +315,10 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             response.plot(out / "housing_shells.png")
             if response.probe_names:
                 response.plot(out / "housing_probes.png", kind="probes")
-        say("figures: runup.png, orders.png, subsynchronous.png")
+        say("figures: runup.png, subsynchronous.png, orders.png")
         rj.plot_runup(result, out / "runup.png")
-        tracks = rj.order_tracks(result, subsync, response, housing_modes_hz=modes_hz)
-        summary["order_tracks"] = tracks.as_dict()
-        tracks.plot(out / "orders.png", waterfall=rj.waterfall(result, "probe_disp"))
         subsync.plot(out / "subsynchronous.png")
+        summary |= _order_tracks(result, subsync, response, modes_hz, out / "orders.png")
     except Exception as error:  # noqa: BLE001 -- a run too short or broken to analyse
         data = result.data
         speed = data["speed_hz"].values
@@ -334,6 +332,19 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             "analysis_error": f"{type(error).__name__}: {error}",
         }
     return summary
+
+
+def _order_tracks(result, subsync, response, modes_hz, path) -> dict:
+    """summary.json's ``order_tracks`` and their figure at ``path``; where they cannot be
+    computed, ``order_tracks_error`` says why and the rest of the summary stays."""
+    import rotorjax as rj
+
+    try:
+        tracks = rj.order_tracks(result, subsync, response, housing_modes_hz=modes_hz)
+        tracks.plot(path, waterfall=rj.waterfall(result, "probe_disp"))
+    except Exception as error:  # noqa: BLE001 -- e.g. a run with no whirl channel to read
+        return {"order_tracks_error": f"{type(error).__name__}: {error}"}
+    return {"order_tracks": tracks.as_dict()}
 
 
 def _housing_modes(housing, mass_kg, path) -> dict:
