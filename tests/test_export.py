@@ -54,6 +54,24 @@ def test_zarr_round_trip(folder, tmp_path):
     result = runner.invoke(app, ["export", str(folder), "--format", "zarr", "--out", str(path)])
     assert result.exit_code == 0, result.output
     _check_round_trip(folder, xr.open_zarr(path).load())
+    # the store as the zarr library itself reads it (format 2, no xarray)
+    import zarr
+
+    group = zarr.open_group(path, mode="r")
+    assert group["probe_disp"].attrs["units"] == "m"
+    assert group["probe_disp"].shape == (2000, 1, 2)
+
+
+def test_netcdf_file_as_plain_hdf5(folder):
+    """The netCDF-4 file read with h5py (no netCDF library): the variables and attributes."""
+    import h5py
+
+    path = rj.export_results(folder, "netcdf")
+    with h5py.File(path, "r") as f:
+        assert "_NCProperties" in f.attrs  # written as netCDF-4
+        units = f["shell_force"].attrs["units"]
+        assert (units.decode() if isinstance(units, bytes) else units) == "N"
+        assert f["journal_disp"].shape == (2000, 2, 2)
 
 
 def test_decoupled_housing_response_is_exported(folder, tmp_path):
