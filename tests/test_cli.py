@@ -51,6 +51,13 @@ def test_run_up_command_writes_result_figures_and_summary(tmp_path):
     assert 0.0 < summary["max_eccentricity_inner"] < 1.0
     assert (out / "runup.png").stat().st_size > 10_000
     assert (out / "subsynchronous.png").stat().st_size > 5_000
+    assert (out / "orders.png").stat().st_size > 10_000
+    # the long steps say what they do
+    for step in ("compiles the solver", "analysis: waterfalls", "figures: runup.png"):
+        assert step in result.output
+    tracks = summary["order_tracks"]
+    assert len(tracks["speed_hz"]) == len(tracks["line_hz"]["1x"]) > 0
+    assert "probe_disp[compressor_nose]" in tracks["amplitude_m"]
     loaded = rotorjax.RunUpResult.load(out / "runup.h5")
     assert loaded.status == "ok" and loaded.data.sizes["time"] > 10
 
@@ -77,6 +84,13 @@ def test_run_up_command_decoupled_adds_housing_response_and_resonance_table(tmp_
     assert all(0.0 < v < 20.0 for v in deformation.values())
     assert (out / "housing_shells.png").stat().st_size > 10_000
     assert (out / "housing_probes.png").stat().st_size > 10_000
+    # the response is kept (housing.h5) and can be listened to without recomputing
+    housing = rotorjax.read_housing_response(out / "housing.h5")
+    assert housing.probe_names == ("compressor", "turbine")
+    assert "housing_disp[compressor].x" in summary["order_tracks"]["amplitude_m"]
+    result = runner.invoke(app, ["listen", str(out), "--out", str(out / "tone.wav")])
+    assert result.exit_code == 0, result.output
+    assert (out / "tone.wav").stat().st_size > 2 * 44100 * 0.25
 
 
 def test_model_files_cannot_run_coupled_yet(tmp_path):
@@ -160,6 +174,13 @@ def test_run_up_command_coupled_records_the_housing_and_compares_with_decoupled(
     assert coupled["coupling"] == "coupled"
     assert (out / "housing_probes.png").stat().st_size > 10_000  # Fig. 8 from the coupled run
     assert all(0.0 < v < 20.0 for v in coupled["max_shell_deformation_percent"].values())
+    assert "housing_disp[turbine].z" in coupled["order_tracks"]["amplitude_m"]
+    # a coupled run is listened to from runup.h5 itself (no housing.h5)
+    assert not (out / "housing.h5").exists()
+    result = runner.invoke(app, ["listen", str(out), "--channel", "shell:turbine:y",
+                                 "--rate", "48000"])
+    assert result.exit_code == 0, result.output
+    assert (out / "runup.wav").stat().st_size > 2 * 48000 * 0.15
 
     peak = {"speed_hz": 630.0, "time_s": 1.8, "order": "Sub 2", "mode": "Mode-in I",
             "frequency_hz": 371.0, "mode_frequency_hz": 371.0, "amplitude_C_o": 0.1,

@@ -121,3 +121,17 @@ from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E
 from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
 from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
 from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
+
+# --- listen, order tracks, export, ROSS import (issue 14) ---
+from rotorjax.io.export import export_results as export_results  # noqa: E402
+from rotorjax.io.housing_file import read_housing_response as read_housing_response  # noqa: E402
+from rotorjax.io.housing_file import write_housing_response as write_housing_response  # noqa: E402
+from rotorjax.analysis.order_tracks import OrderTracks as OrderTracks  # noqa: E402
+from rotorjax.analysis.order_tracks import order_tracks as order_tracks  # noqa: E402
+from rotorjax.plots.orders import plot_order_tracks as plot_order_tracks  # noqa: E402
+from rotorjax.analysis.audio import AudioClip as AudioClip  # noqa: E402
+from rotorjax.analysis.audio import render_audio as render_audio  # noqa: E402
+from rotorjax.io.audio import listen as listen  # noqa: E402
+from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
+from rotorjax.io.ross_import import RossImportError as RossImportError  # noqa: E402
+from rotorjax.io.ross_import import from_ross as from_ross  # noqa: E402

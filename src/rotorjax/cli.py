@@ -33,6 +33,14 @@ MODAL_BEARING_STIFFNESS = 1.0e6  # N/m, isotropic, both journals
 MODAL_BEARING_DAMPING = 30.0  # N s/m
 REPORT_SPEEDS_HZ = (0.0, 1000.0, 2000.0, 3500.0)
 N_REPORTED_MODES = 8
+_OUTPUT = {"quiet": False}
+
+
+def say(message: str) -> None:
+    """A progress or result message on stderr, unless ``rotorjax --quiet`` (errors and stop
+    messages are printed either way)."""
+    if not _OUTPUT["quiet"]:
+        typer.echo(message, err=True)
 
 
 @app.callback()
@@ -40,15 +48,19 @@ def main(
     compile_cache: Annotated[bool, typer.Option(
         help="keep compiled solves between runs (JAX's persistent cache in "
              "ROTORJAX_CACHE_DIR, default ~/.cache/rotorjax/jax)")] = True,
+    quiet: Annotated[bool, typer.Option(
+        "--quiet", "-q", help="print nothing but errors and stop messages (no progress bar, "
+                              "no step messages)")] = False,
 ) -> None:
     """rotorjax command line."""
+    _OUTPUT["quiet"] = quiet
     if compile_cache:
         from rotorjax._runtime import enable_compilation_cache
 
         try:
             enable_compilation_cache()
         except OSError as error:  # an unwritable cache folder only costs compile time
-            typer.echo(f"Warning: compilation cache off ({error})", err=True)
+            say(f"Warning: compilation cache off ({error})")
 
 
 def fail(message: str, code: int = EXIT_BAD_INPUT):
@@ -171,6 +183,7 @@ def run_up_command(
     if resume:
         _check_resumable(path)
     lock = _output_folder(out)
+    progress = progress and not _OUTPUT["quiet"]
     from rotorjax._runtime import one_core
     try:
         with one_core() if pin else contextlib.nullcontext():
@@ -191,8 +204,8 @@ def _add_threshold(summary_path, preset, config, coupling, speed_max):
         model, speed_max, "coupled" if coupling == "coupled" else "rigid")
     summary_path.write_text(json.dumps(summary, indent=2))
     found = summary["sub1_threshold"]
-    typer.echo(f"Sub 1 threshold (synchronous orbit): {found['status']}, "
-               f"{found['speed_hz']} Hz, whirl {found['whirl_frequency_hz']} Hz")
+    say(f"Sub 1 threshold (synchronous orbit): {found['status']}, "
+        f"{found['speed_hz']} Hz, whirl {found['whirl_frequency_hz']} Hz")
 
 
 def _check_resumable(path):
@@ -222,8 +235,13 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
         fail(f"--solver: {error}")
+    say("building the model" + (" and reducing the housing" if coupling != "rigid" else ""))
     model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
+    say(f"run-up 0 -> {speed_max:g} Hz ({coupling}, {solver}): " + (
+        f"continuing {path} (a finished run is reused as it is)" if resume else
+        "the first segment compiles the solver (about 10 s, kept in the compile cache for "
+        "later runs)"))
     start = time.perf_counter()
     # The decoupled approach is a rigid-shell run-up first: its model has no housing, so
     # that `--coupling decoupled --resume` reuses a finished rigid run in --out.
@@ -248,9 +266,9 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     message = result.attr("run_info").get("message", "") if "run_info" in result.data.attrs \
         else ""
     if message and not progress:  # with progress, run_up has printed it
-        typer.echo(message)
-    typer.echo(f"status {result.status}: wrote {path}, figures and summary.json to {out} "
-               f"({summary['wall_time_s']:.0f} s)")
+        typer.echo(message, err=result.status != "ok")
+    say(f"status {result.status}: wrote {path}, figures and summary.json to {out} "
+        f"({summary['wall_time_s']:.0f} s)")
     if result.status != "ok":
         raise typer.Exit(EXIT_STOPPED)
 
@@ -274,20 +292,33 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
 
     info = result.attr("run_info") if "run_info" in result.data.attrs else {}
     try:
+        say("analysis: waterfalls and Sub 1/2/3")
         subsync = classify_subsynchronous(result)
         summary = runup_summary(result, subsync)
         summary["coupling"] = coupling
+        response, modes_hz = None, ()
         if coupling != "rigid":
             from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
 
-            response, _, resonances = housing_analysis(
+            say("housing response: " + ("the recorded shell forces drive the housing"
+                                        if coupling == "decoupled" else "from the coupled run")
+                + ", resonance peaks")
+            response, labels, resonances = housing_analysis(
                 result, housing, model.housing, subsync, coupling)
+            modes_hz = labels.frequencies_hz
             summary |= housing_summary(response, resonances)
+            say("figures: housing_shells.png, housing_probes.png")
+            if coupling == "decoupled":  # kept for listen / export / plots (coupled: in runup.h5)
+                from rotorjax.io.housing_file import HOUSING_FILE, write_housing_response
+
+                write_housing_response(response, out / HOUSING_FILE)
             response.plot(out / "housing_shells.png")
             if response.probe_names:
                 response.plot(out / "housing_probes.png", kind="probes")
+        say("figures: runup.png, subsynchronous.png, orders.png")
         rj.plot_runup(result, out / "runup.png")
         subsync.plot(out / "subsynchronous.png")
+        summary |= _order_tracks(result, subsync, response, modes_hz, out / "orders.png")
     except Exception as error:  # noqa: BLE001 -- a run too short or broken to analyse
         data = result.data
         speed = data["speed_hz"].values
@@ -301,6 +332,19 @@ def _summary_and_figures(result, out, coupling, housing, model) -> dict:
             "analysis_error": f"{type(error).__name__}: {error}",
         }
     return summary
+
+
+def _order_tracks(result, subsync, response, modes_hz, path) -> dict:
+    """summary.json's ``order_tracks`` and their figure at ``path``; where they cannot be
+    computed, ``order_tracks_error`` says why and the rest of the summary stays."""
+    import rotorjax as rj
+
+    try:
+        tracks = rj.order_tracks(result, subsync, response, housing_modes_hz=modes_hz)
+        tracks.plot(path, waterfall=rj.waterfall(result, "probe_disp"))
+    except Exception as error:  # noqa: BLE001 -- e.g. a run with no whirl channel to read
+        return {"order_tracks_error": f"{type(error).__name__}: {error}"}
+    return {"order_tracks": tracks.as_dict()}
 
 
 def _housing_modes(housing, mass_kg, path) -> dict:
@@ -372,10 +416,10 @@ def modal(
         summary["housing"] = _housing_modes(housing, housing_mass, out / "housing_modes.png")
         written.append(out / "housing_modes.png")
     (out / "modal.json").write_text(json.dumps(summary, indent=2))
-    typer.echo(f"wrote {', '.join(map(str, written))} and {out / 'modal.json'}; critical "
-               "speeds [Hz]: " + ", ".join(f"{c:.0f}" for c in critical))
+    say(f"wrote {', '.join(map(str, written))} and {out / 'modal.json'}; critical "
+        "speeds [Hz]: " + ", ".join(f"{c:.0f}" for c in critical))
     if housing is not None:
-        typer.echo("housing modes [Hz]: " + ", ".join(
+        say("housing modes [Hz]: " + ", ".join(
             f"{m['name']} {m['frequency_hz']:.0f}" for m in summary["housing"]["modes"]))
 
 
@@ -413,3 +457,55 @@ def compare(
         (out / "comparison.json").write_text(json.dumps(comparison, indent=2))
         (out / "comparison.md").write_text(table)
     typer.echo(table)
+
+
+@app.command("export")
+def export_command(
+    folder: Annotated[Path, typer.Argument(help="results folder of a run-up (its runup.h5)")],
+    format: Annotated[str, typer.Option(help="netcdf (netCDF-4, h5netcdf) or zarr")] = "netcdf",
+    out: Annotated[Path | None, typer.Option(
+        help="file (netcdf) or folder (zarr) to write; default DIR/runup.nc or DIR/runup.zarr")
+    ] = None,
+) -> None:
+    """Every channel of a results folder (and its housing.h5) as netCDF or zarr, with units,
+    long names and the model and run description as attributes."""
+    from rotorjax.io.export import ExportError, export_results
+
+    try:
+        path = export_results(folder, format, out)
+    except ExportError as error:
+        fail(str(error))
+    except OSError as error:
+        fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
+    say(f"wrote {path}")
+
+
+@app.command()
+def listen(
+    folder: Annotated[Path, typer.Argument(help="results folder of a decoupled or coupled "
+                                                "run-up (or any run-up, for rotor probes)")],
+    out: Annotated[Path | None, typer.Option(help="WAV file to write (default DIR/runup.wav)")
+                   ] = None,
+    channel: Annotated[str | None, typer.Option(
+        help="housing:<point>:<x|y|z> (default: the first, compressor-side point in x), "
+             "shell:<bearing>:<x|y> or probe:<probe>:<x|y>")] = None,
+    rate: Annotated[int, typer.Option(help="sample rate, 44100 or 48000 Hz")] = 44100,
+    quantity: Annotated[str, typer.Option(
+        help="acceleration, velocity or displacement")] = "acceleration",
+) -> None:
+    """The run-up as sound: a channel's acceleration over the run's real duration, resampled
+    to an audio rate and normalised, as a 16-bit WAV file."""
+    from rotorjax.io.audio import listen as write_clip
+    from rotorjax.io.results import ResultFileError
+
+    if not folder.is_dir():
+        fail(f"FOLDER: {folder} is not a folder")
+    out = folder / "runup.wav" if out is None else out
+    try:
+        clip = write_clip(folder, out, channel, rate=rate, quantity=quantity)
+    except (ResultFileError, ValueError) as error:
+        fail(str(error))
+    except OSError as error:
+        fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
+    say(f"wrote {out}: {clip.channel} {clip.quantity}, {clip.duration_s:.2f} s at "
+        f"{clip.rate} Hz (full scale {clip.scale:.3g} {clip.unit})")
