@@ -4,7 +4,7 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_runup import SETTINGS, small_turbocharger
+from shared_models import SETTINGS, small_turbocharger
 
 import rotorjax as rj
 from rotorjax.analysis.housing_summary import coupled_housing_response

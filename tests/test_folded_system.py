@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_runup import small_turbocharger
+from shared_models import small_turbocharger
 
 from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import OMEGA_REF, build_system, unbalance_coefficients

@@ -1,55 +1,16 @@
 """Housing pytree: validation, modal damping, mounts, Craig-Bampton reduction."""
 
-import functools
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 import scipy.linalg
+from shared_models import N_EL, dof, make_housing, tube_matrices
 
 import rotorjax as rj
-from rotorjax.model.beam_frame import BeamFrame, circular_tube, frame_dof_names, frame_matrices
 from rotorjax.model.housing import Housing
 from rotorjax.reduction.housing import reduce_housing
-
-N_EL = 12
-
-
-@functools.cache
-def tube_matrices():
-    """A clamped steel tube along z (0.3 m), 6 DOF per node, node 0 removed."""
-    nodes = jnp.stack([jnp.zeros(N_EL + 1), jnp.zeros(N_EL + 1), jnp.linspace(0, 0.3, N_EL + 1)], 1)
-    frame = BeamFrame(
-        nodes=nodes,
-        orientation=jnp.tile(jnp.array([1.0, 0.0, 0.0]), (N_EL, 1)),
-        section=jax.tree.map(lambda a: jnp.full(N_EL, a), circular_tube(0.03, 0.004)),
-        youngs=jnp.full(N_EL, 210e9),
-        shear=jnp.full(N_EL, 80e9),
-        density=jnp.full(N_EL, 7800.0),
-        point_mass=jnp.array([0.8]),
-        point_inertia=jnp.array([[1e-3, 2e-3, 1e-3]]),
-        elements=tuple((i, i + 1) for i in range(N_EL)),
-        mass_nodes=(N_EL,),
-    )
-    M, K = frame_matrices(frame)
-    return np.asarray(M)[6:, 6:], np.asarray(K)[6:, 6:], frame_dof_names(N_EL + 1)[6:]
-
-
-def dof(node, k):
-    return 6 * (node - 1) + k
-
-
-def make_housing(M=None, K=None, **kw):
-    M0, K0, names = tube_matrices()
-    args = dict(
-        dof_names=names,
-        shell_dofs=((dof(4, 0), dof(4, 1)), (dof(8, 0), dof(8, 1))),
-        probe_names=("tip",),
-        probe_dofs=((dof(N_EL, 0), dof(N_EL, 1), dof(N_EL, 2)),),
-    )
-    args.update(kw)
-    return Housing(M0 if M is None else M, K0 if K is None else K, **args)
 
 
 @pytest.fixture(scope="module")

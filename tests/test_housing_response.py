@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from scipy.integrate import solve_ivp
-from test_housing import make_housing
+from shared_models import make_housing
 
 from rotorjax.analysis.housing_summary import decoupled_housing_response
 from rotorjax.dynamics.housing_response import housing_response

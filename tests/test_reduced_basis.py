@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from test_runup import interrupt_at_second_segment, small_turbocharger
+from shared_models import interrupt_at_second_segment, small_turbocharger
 
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp

@@ -10,6 +10,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
+from shared_models import (  # noqa: F401 (re-exported for older imports)
+    GRAVITY,
+    SETTINGS,
+    interrupt_at_second_segment,
+    small_turbocharger,
+)
 
 import rotorjax as rj
 from rotorjax.dynamics import runup as runup_module
@@ -18,30 +24,6 @@ from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import LinearRamp
 from rotorjax.dynamics.system import build_system
 from rotorjax.io.runs import run_up
-from rotorjax.model.turbocharger import Turbocharger
-
-SETTINGS = SolverSettings(segment_duration=0.02, sample_rate_hz=500.0)
-GRAVITY = 9.81
-
-
-def small_turbocharger(gravity=GRAVITY, unbalance=0.0, wheel_masses=(0.035, 0.095)):
-    """A 0.2 kg rotor on two floating ring bearings (docs/physics.md starting set), 8 elements."""
-    z = np.array([0.0, 15.0, 32.5, 50.0, 65.0, 80.0, 95.0, 110.0, 130.0]) * 1e-3
-    steel = rj.Material(E=211e9, G=81.2e9, rho=7810.0)
-    shaft = rj.Shaft(nodes=z, outer_diameters=np.full(8, 8e-3), material=steel)
-    rotor = rj.Rotor(
-        shaft=shaft,
-        disks=[rj.Disk(node=1, mass=wheel_masses[0], Ip=5.7e-6, Id=3.5e-6),
-               rj.Disk(node=7, mass=wheel_masses[1], Ip=1.2e-5, Id=7.0e-6)],
-        unbalances=[rj.Unbalance(node=1, mass_radius=unbalance),
-                    rj.Unbalance(node=7, mass_radius=unbalance)],
-    )
-    inner = rj.Film(radius=3.5e-3, length=4.5e-3, clearance=12e-6, viscosity=6e-3)
-    outer = rj.Film(radius=5.75e-3, length=5.5e-3, clearance=29e-6, viscosity=10e-3)
-    bearings = tuple(rj.FloatingRingBearing(node=n, inner=inner, outer=outer, ring_mass=2.5e-3,
-                                            ring_inertia=5.7e-8) for n in (3, 5))
-    return Turbocharger(rotor=rotor, bearings=bearings, probe_nodes=(0,),
-                        probe_names=("compressor_nose",), n_modes=4, gravity=gravity)
 
 
 def _bearing_loads(model):
@@ -160,22 +142,6 @@ def _assert_same_run(resumed, full):
     for name in ("journal_disp", "ring_disp", "probe_disp", "ring_speed_hz"):
         np.testing.assert_array_equal(resumed[name].values, full[name].values)
     np.testing.assert_array_equal(resumed["final_state"].values, full["final_state"].values)
-
-
-def interrupt_at_second_segment(monkeypatch):
-    """Make the run-up driver's second segment solve raise KeyboardInterrupt (Ctrl-C);
-    returns the original solve."""
-    calls = {"n": 0}
-    original = runup_module.solve_window
-
-    def interrupted(*args, **kwargs):
-        calls["n"] += 1
-        if calls["n"] == 2:
-            raise KeyboardInterrupt
-        return original(*args, **kwargs)
-
-    monkeypatch.setattr(runup_module, "solve_window", interrupted)
-    return original
 
 
 def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatch, full_run):
