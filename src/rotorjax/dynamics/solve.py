@@ -16,7 +16,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from rotorjax.dynamics.root_finder import ConvergingChord
-from rotorjax.dynamics.rosenbrock import LinearisedODETerm, Rodas4, Rodas5P
+from rotorjax.dynamics.rosenbrock import AbstractRosenbrock, LinearisedODETerm, Rodas4, Rodas5P
 from rotorjax.dynamics.system import OMEGA_REF
 from rotorjax.model.floating_ring import check_contact
 
@@ -31,6 +31,7 @@ EXPLICIT_SOLVERS = {"Tsit5": dfx.Tsit5, "Dopri5": dfx.Dopri5, "Dopri8": dfx.Dopr
 # less time per simulated second than Kvaerno5 on the run-up, at 10x smaller error.
 ROSENBROCK_SOLVERS = {"Rodas4": Rodas4, "Rodas5P": Rodas5P}
 _SOLVERS = IMPLICIT_SOLVERS | EXPLICIT_SOLVERS | ROSENBROCK_SOLVERS
+SOLVER_NAMES = tuple(_SOLVERS)
 
 
 class SolverSettings(eqx.Module):
@@ -40,10 +41,12 @@ class SolverSettings(eqx.Module):
     rotorjax.dynamics.state). ``segment_duration`` is the length of one compiled
     solve [s]; ``samples_per_revolution`` sets the output rate at the profile's top
     speed (20 per revolution at 3500 Hz = 70 kHz) unless ``sample_rate_hz`` fixes the
-    output rate directly.
+    output rate directly. ``solver``: a diffrax solver instance (e.g. ``rj.Rodas5P()``,
+    ``diffrax.Kvaerno5(root_finder=...)``) or the name of one of the project's defaults
+    (model files and the CLI name them; :data:`SOLVER_NAMES`).
     """
 
-    solver: str = eqx.field(static=True, default="Rodas5P")
+    solver: str | dfx.AbstractSolver = eqx.field(static=True, default="Rodas5P")
     rtol: float = eqx.field(static=True, default=1e-6)
     atol: float = eqx.field(static=True, default=1e-8)
     dtmin: float = eqx.field(static=True, default=1e-10)
@@ -54,23 +57,34 @@ class SolverSettings(eqx.Module):
     detect_contact: bool = eqx.field(static=True, default=True)
 
     def __check_init__(self):
-        if self.solver not in _SOLVERS:
-            known = sorted(_SOLVERS)
-            raise ValueError(f"SolverSettings.solver must be one of {known}, got {self.solver!r}")
+        if isinstance(self.solver, str) and self.solver not in _SOLVERS:
+            raise ValueError(f"SolverSettings.solver must be a diffrax solver or one of "
+                             f"{list(SOLVER_NAMES)}, got {self.solver!r}")
+        if not isinstance(self.solver, str | dfx.AbstractSolver):
+            raise ValueError(f"SolverSettings.solver must be a diffrax solver or one of "
+                             f"{list(SOLVER_NAMES)}, got {type(self.solver).__name__}")
         for name in ("rtol", "atol", "segment_duration"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"SolverSettings.{name} must be positive")
         if self.samples_per_revolution < 2:
             raise ValueError("SolverSettings.samples_per_revolution must be >= 2")
 
+    @property
+    def solver_name(self) -> str:
+        """The solver's name as result files record it."""
+        return self.solver if isinstance(self.solver, str) else type(self.solver).__name__
+
     def make_solver(self):
+        if isinstance(self.solver, dfx.AbstractSolver):
+            return self.solver
         if self.solver in IMPLICIT_SOLVERS:
             root_finder = ConvergingChord(rtol=self.rtol, atol=self.atol)
             return IMPLICIT_SOLVERS[self.solver](root_finder=root_finder)
         return _SOLVERS[self.solver]()
 
     def as_dict(self):
-        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+        values = {name: getattr(self, name) for name in self.__dataclass_fields__}
+        return values | {"solver": self.solver_name}
 
 
 def _vector_field(t, x, args):
@@ -86,7 +100,7 @@ def _linearise(t, x, args):
 def _term(settings, system):
     """The vector field, with its cheap linearisation and its kinematic rows (dz/dt =
     omega_ref v, eliminated from the linear solves) for the Rosenbrock solvers."""
-    if settings.solver in ROSENBROCK_SOLVERS:
+    if isinstance(settings.make_solver(), AbstractRosenbrock):
         z, v = system.layout.kinematic_pairs()
         return LinearisedODETerm(_vector_field, _linearise, kinematics=(z, v, OMEGA_REF))
     return dfx.ODETerm(_vector_field)
