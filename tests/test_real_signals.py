@@ -74,7 +74,10 @@ def _run_up(config, out, *extra):
     return subprocess.Popen(
         [sys.executable, "-m", "rotorjax", "run-up", "--config", str(config), "--out",
          str(out), "--t-end", T_END, "--no-progress", "--no-pin", *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
+        # Ctrl-C reaches the child as in a terminal, also where this test runs in the
+        # background (a non-interactive shell starts background jobs with SIGINT ignored).
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def _committed_segments(path):

@@ -162,6 +162,30 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
     _assert_same_run(resumed, full)
 
 
+def test_ctrl_c_before_the_first_commit_leaves_an_interrupted_run_that_resume_starts_over(
+        tmp_path, monkeypatch, full_run):
+    """Ctrl-C inside the write of the initial sample: nothing committed; the file says
+    interrupted, and resume runs the whole run (equal to an uninterrupted one)."""
+    from rotorjax.io.results import HDF5Recorder
+
+    model, full = full_run
+    original = HDF5Recorder.append
+
+    def interrupted(self, *args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(HDF5Recorder, "append", interrupted)
+    with pytest.raises(KeyboardInterrupt, match=r"interrupted at t = 0.000000 s.*0 of 3"):
+        run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, out=tmp_path / "part.h5",
+               progress=False)
+    monkeypatch.setattr(HDF5Recorder, "append", original)
+    partial = rj.RunUpResult.load(tmp_path / "part.h5")
+    assert partial.status == "interrupted" and partial.data.sizes["time"] == 0
+    resumed = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, resume=tmp_path / "part.h5",
+                     progress=False)
+    _assert_same_run(resumed, full)
+
+
 def test_failed_write_inside_a_segment_stops_the_run_and_resume_completes_it(tmp_path,
                                                                             monkeypatch,
                                                                             full_run):

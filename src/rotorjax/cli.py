@@ -236,7 +236,11 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     except ValueError as error:
         fail(f"--solver: {error}")
     say("building the model" + (" and reducing the housing" if coupling != "rigid" else ""))
-    model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
+    try:
+        model, housing, _ = _turbocharger(preset, config, with_housing=coupling != "rigid")
+    except KeyboardInterrupt:
+        typer.echo("interrupted while building the model: nothing was written", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
     profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
     say(f"run-up 0 -> {speed_max:g} Hz ({coupling}, {solver}): " + (
         f"continuing {path} (a finished run is reused as it is)" if resume else
@@ -259,7 +263,13 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     except RecorderError as error:
         fail(f"{error}; free space, then continue with: {_resume_command(path.parent)}",
              EXIT_WRITE_FAILED)
-    summary = _summary_and_figures(result, out, coupling, housing, model)
+    try:
+        summary = _summary_and_figures(result, out, coupling, housing, model)
+    except KeyboardInterrupt:
+        typer.echo(f"interrupted while writing the summary and figures; the run-up in {path} "
+                   f"is complete (status {result.status}): write them with: "
+                   f"{_resume_command(path.parent)}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
     summary["wall_time_s"] = time.perf_counter() - start
     summary["preset"] = None if config is not None else preset
     (out / "summary.json").write_text(json.dumps(summary, indent=2))

@@ -166,22 +166,21 @@ def simulate(
     meta = run_meta(model, profile, settings, coupling, t_end, system)
 
     stored = recorder.start(meta)
-    if stored is None:
-        y0 = system.initial_state()
-        checkpoint = Checkpoint(-1, np.asarray(y0))
-        first = jax.tree_util.tree_map(lambda a: np.asarray(a)[None],
-                                       system.channels(0.0, y0, profile))
-        recorder.append(np.zeros(1), first, checkpoint)
-    else:
-        checkpoint = _continue_from(stored, meta, where)
-        y0 = jnp.asarray(checkpoint.state)
-    stats = {"num_steps": checkpoint.num_steps, "num_rejected": checkpoint.num_rejected}
-
+    checkpoint = None if stored is None else _continue_from(stored, meta, where)
     status, message = "ok", ""
     wall_start = time.perf_counter()
-    bar = tqdm(total=n_segments, initial=checkpoint.segment + 1, disable=not progress,
-               unit="seg", desc="run-up", dynamic_ncols=True)
+    bar = None
     try:
+        if checkpoint is None:  # a new run, or one stopped before its first commit
+            y0 = system.initial_state()
+            first = jax.tree_util.tree_map(lambda a: np.asarray(a)[None],
+                                           system.channels(0.0, y0, profile))
+            recorder.append(np.zeros(1), first, Checkpoint(-1, np.asarray(y0)))
+            checkpoint = Checkpoint(-1, np.asarray(y0))
+        y0 = jnp.asarray(checkpoint.state)
+        stats = {"num_steps": checkpoint.num_steps, "num_rejected": checkpoint.num_rejected}
+        bar = tqdm(total=n_segments, initial=checkpoint.segment + 1, disable=not progress,
+                   unit="seg", desc="run-up", dynamic_ncols=True)
         for k in range(checkpoint.segment + 1, n_segments):
             t0, t1 = k * segment, (k + 1) * segment
             ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
@@ -212,12 +211,15 @@ def simulate(
                 message = _stop_message(status, system, profile, sol, meta.bearings, t_stop)
                 break
     except KeyboardInterrupt:
-        bar.close()
-        t = (checkpoint.segment + 1) * segment
+        if bar is not None:
+            bar.close()
+        done = -1 if checkpoint is None else checkpoint.segment
+        t = (done + 1) * segment
         message = (f"run-up interrupted at t = {t:.6f} s, rotor speed "
-                   f"{float(profile.speed_hz(t)):.1f} Hz ({checkpoint.segment + 1} of "
+                   f"{float(profile.speed_hz(t)):.1f} Hz ({done + 1} of "
                    f"{n_segments} segments kept in {where})")
-        kept = {"num_steps": checkpoint.num_steps, "num_rejected": checkpoint.num_rejected}
+        kept = {"num_steps": 0 if checkpoint is None else checkpoint.num_steps,
+                "num_rejected": 0 if checkpoint is None else checkpoint.num_rejected}
         recorder.finish("interrupted", _info("interrupted", message, wall_start, kept))
         raise RunUpInterrupted(message, t) from None
     bar.close()
@@ -246,8 +248,9 @@ def _finite_state(system, profile, t, y, status) -> bool:
     return bool(np.isfinite(np.asarray(system.vector_field(t, jnp.asarray(y), profile))).all())
 
 
-def _continue_from(stored, meta, where) -> Checkpoint:
-    """The checkpoint to continue from; a different or stopped run is refused."""
+def _continue_from(stored, meta, where) -> Checkpoint | None:
+    """The checkpoint to continue from (None: nothing committed, start over); a different
+    or stopped run is refused."""
     for key in ("model", "profile", "solver", "coupling", "t_end"):
         mine, theirs = meta.attrs[key], stored.attrs.get(key)
         if _canonical(mine) != _canonical(theirs):
@@ -260,8 +263,8 @@ def _continue_from(stored, meta, where) -> Checkpoint:
                          f"({reason}); start a new run instead")
     if stored.status not in (*CONTINUABLE, "ok"):
         raise RunUpError(f"cannot resume {where}: unknown status {stored.status!r}")
-    if stored.checkpoint is None:
-        raise RunUpError(f"cannot resume {where}: it holds no committed segment")
+    if stored.checkpoint is None:  # interrupted or killed before its first commit
+        return None
     _check_state_basis(stored.attrs.get("state_basis"), meta.attrs["state_basis"], where)
     return stored.checkpoint
 
