@@ -65,6 +65,14 @@ _RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
 CACHE = Path(tempfile.gettempdir()) / f"rotorjax-test-jax-cache-{_RUN}"
 
 
+# `python -m rotorjax` with Ctrl-C handled as in a terminal, also where this test runs in
+# the background (a non-interactive shell starts background jobs with SIGINT ignored,
+# and a Python started so keeps ignoring it).
+_AS_IN_A_TERMINAL = (
+    "import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+    "sys.argv = ['rotorjax', *sys.argv[1:]]; runpy.run_module('rotorjax', run_name='__main__')")
+
+
 def _env():
     # The children share this test run's compilation cache (conftest): one compile.
     return dict(os.environ, ROTORJAX_CACHE_DIR=str(CACHE))
@@ -72,12 +80,9 @@ def _env():
 
 def _run_up(config, out, *extra):
     return subprocess.Popen(
-        [sys.executable, "-m", "rotorjax", "run-up", "--config", str(config), "--out",
+        [sys.executable, "-c", _AS_IN_A_TERMINAL, "run-up", "--config", str(config), "--out",
          str(out), "--t-end", T_END, "--no-progress", "--no-pin", *extra],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env(),
-        # Ctrl-C reaches the child as in a terminal, also where this test runs in the
-        # background (a non-interactive shell starts background jobs with SIGINT ignored).
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
 
 
 def _committed_segments(path):

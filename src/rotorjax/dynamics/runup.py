@@ -11,9 +11,12 @@ one. The driver knows nothing about files; ``rotorjax.run_up(..., out=, resume=)
 (:mod:`rotorjax.io.runs`) builds the recorder from paths.
 """
 
+import contextlib
 import hashlib
 import json
 import math
+import signal
+import threading
 import time
 from dataclasses import dataclass
 
@@ -170,6 +173,8 @@ def simulate(
     status, message = "ok", ""
     wall_start = time.perf_counter()
     bar = None
+    ctrl_c = contextlib.ExitStack()
+    interrupted = ctrl_c.enter_context(_ctrl_c_between_segments())
     try:
         if checkpoint is None:  # a new run, or one stopped before its first commit
             y0 = system.initial_state()
@@ -182,6 +187,7 @@ def simulate(
         bar = tqdm(total=n_segments, initial=checkpoint.segment + 1, disable=not progress,
                    unit="seg", desc="run-up", dynamic_ncols=True)
         for k in range(checkpoint.segment + 1, n_segments):
+            _raise_if(interrupted)
             t0, t1 = k * segment, (k + 1) * segment
             ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
             ts[-1] = t1
@@ -210,6 +216,8 @@ def simulate(
             if status != "ok":
                 message = _stop_message(status, system, profile, sol, meta.bearings, t_stop)
                 break
+        if status == "ok":
+            _raise_if(interrupted)  # Ctrl-C during the last segment
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
@@ -222,10 +230,46 @@ def simulate(
                 "num_rejected": 0 if checkpoint is None else checkpoint.num_rejected}
         recorder.finish("interrupted", _info("interrupted", message, wall_start, kept))
         raise RunUpInterrupted(message, t) from None
+    finally:
+        ctrl_c.close()
     bar.close()
     info = _info(status, message, wall_start, stats)
     recorder.finish(status, info)
     return RunOutcome(status, info, np.asarray(checkpoint.state), meta)
+
+
+@contextlib.contextmanager
+def _ctrl_c_between_segments():
+    """Ctrl-C (SIGINT) sets a flag that the segment loop turns into KeyboardInterrupt at
+    its next safe point; a second Ctrl-C interrupts at once.
+
+    Python raises KeyboardInterrupt wherever the main thread happens to be; inside a
+    weakref or ``__del__`` callback (garbage collection during a segment) the
+    exception is printed and swallowed, and the run would go on as if never
+    interrupted. The flag cannot be lost. Installed only in the main thread and only
+    over Python's default handler (a user's own handler is left alone).
+    """
+    flag = threading.Event()
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield flag
+        return
+
+    def handler(signum, frame):
+        if flag.is_set():
+            raise KeyboardInterrupt
+        flag.set()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield flag
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _raise_if(flag):
+    if flag.is_set():
+        raise KeyboardInterrupt
 
 
 def _info(status, message, wall_start, stats):
