@@ -189,20 +189,7 @@ def simulate(
             sol = solve_window(system, profile, y0, t0, t1, jnp.asarray(ts), settings)
             stats["num_steps"] += int(sol.num_steps)
             stats["num_rejected"] += int(sol.num_rejected_steps)
-            status = _status(sol.result)
-            seg_t, y_end, t_stop = np.asarray(sol.ts), np.asarray(sol.y_end), float(sol.t_end)
-            channels = {n: np.asarray(v) for n, v in sol.channels.items()}
-            keep = np.isfinite(seg_t)  # the samples the solve reached
-            bad = np.flatnonzero(keep & ~_finite_rows(channels, len(seg_t)))
-            if bad.size or not _finite_state(system, profile, t_stop, y_end, status):
-                status = "non_finite"
-                if bad.size:
-                    t_stop = float(seg_t[bad[0]])
-                    keep &= seg_t < t_stop
-                if not np.isfinite(y_end).all():  # keep the last finite state, never NaN
-                    y_end = np.asarray(y0)
-            seg_t = seg_t[keep]
-            channels = {n: v[keep] for n, v in channels.items()}
+            status, seg_t, channels, y_end, t_stop = finish_segment(system, profile, y0, sol)
             recorder.append(seg_t, channels, Checkpoint(k, y_end, **stats))
             checkpoint = Checkpoint(k, y_end, **stats)  # committed
             y0 = jnp.asarray(y_end)
@@ -224,6 +211,25 @@ def simulate(
     info = _info(status, message, wall_start, stats)
     recorder.finish(status, info)
     return RunOutcome(status, info, np.asarray(checkpoint.state), meta)
+
+
+def finish_segment(system, profile, y0, sol):
+    """``(status, times, channels, y_end, t_stop)`` of one segment's solve ``sol``, as
+    committed: the samples the solve reached, cut before the first non-finite one
+    (status ``non_finite``, the last finite state kept); numpy arrays."""
+    status = _status(sol.result)
+    seg_t, y_end, t_stop = np.asarray(sol.ts), np.asarray(sol.y_end), float(sol.t_end)
+    channels = {n: np.asarray(v) for n, v in sol.channels.items()}
+    keep = np.isfinite(seg_t)  # the samples the solve reached
+    bad = np.flatnonzero(keep & ~_finite_rows(channels, len(seg_t)))
+    if bad.size or not _finite_state(system, profile, t_stop, y_end, status):
+        status = "non_finite"
+        if bad.size:
+            t_stop = float(seg_t[bad[0]])
+            keep &= seg_t < t_stop
+        if not np.isfinite(y_end).all():  # keep the last finite state, never NaN
+            y_end = np.asarray(y0)
+    return status, seg_t[keep], {n: v[keep] for n, v in channels.items()}, y_end, t_stop
 
 
 def _info(status, message, wall_start, stats):

@@ -1,0 +1,252 @@
+"""The sweep driver: whole segmented run-ups of a batch of parameter sets at once.
+
+``simulate_sweep(model, paths, values, ...)`` runs the run-up of
+:func:`rotorjax.dynamics.runup.simulate` for every row of ``values`` (the parameters at
+``paths``, rotorjax.model.parameter_paths) as one batch: the members' systems are built
+by one ``vmap`` of ``build_system`` over the varied leaves (the reduced bases are
+canonical, so every member has the same structure), and each segment is one compiled,
+vmapped call of the window solve for all members. The batch is sharded over
+``jax.devices()`` where there are several.
+
+Each member stops on its own: a member that stops (contact, maximum steps, ...) keeps
+its status and its data, and its slot in the batch is filled with a copy of a running
+member from then on (so it neither costs steps of its own nor holds the batch), while
+the others go on. Each member has its own recorder (rotorjax.dynamics.recorder): a
+member's segment is committed as a single run-up's is, so a killed sweep continues
+from every member's last committed segment (members ahead of the others wait).
+"""
+
+import time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tqdm.auto import tqdm
+
+from rotorjax.dynamics.recorder import CONTINUABLE, STOPPED, Checkpoint, MemoryRecorder
+from rotorjax.dynamics.runup import (
+    RunOutcome,
+    RunUpError,
+    RunUpInterrupted,
+    _canonical,
+    _check_state_basis,
+    _first_difference,
+    _stop_message,
+    check_t_end,
+    finish_segment,
+    run_meta,
+    sample_grid,
+)
+from rotorjax.dynamics.solve import SolverSettings, _solve_window
+from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
+from rotorjax.dynamics.system import build_system
+from rotorjax.model.parameter_paths import check_values, set_parameters
+
+
+@eqx.filter_jit
+def _initial(systems, profile):
+    """Initial states and the channels there of every member (one compiled call)."""
+    y0 = eqx.filter_vmap(lambda s: s.initial_state())(systems)
+    return y0, eqx.filter_vmap(lambda s, y: s.channels(0.0, y, profile))(systems, y0)
+
+
+def batched_systems(model, paths, values, coupling="rigid"):
+    """The run-up systems of all members: one pytree whose arrays have the member axis
+    first (``vmap`` of ``build_system`` over the values at ``paths``; compiled)."""
+    return _build_batch(model, tuple(paths), jnp.asarray(values, dtype=float), coupling)
+
+
+@eqx.filter_jit
+def _build_batch(model, paths, values, coupling):
+    def build(v):
+        return build_system(set_parameters(model, paths, v), coupling)
+
+    return eqx.filter_vmap(build)(values)
+
+
+def take(tree, index):
+    """Member(s) ``index`` of a batched pytree (its array leaves indexed on axis 0)."""
+    return jax.tree_util.tree_map(lambda a: a[index] if eqx.is_array(a) else a, tree)
+
+
+@eqx.filter_jit
+def _batched_segment(systems, profile, y0, t0, t1, ts, settings):
+    def member(system, y):
+        return _solve_window(system, profile, y, t0, t1, ts, settings)
+
+    return eqx.filter_vmap(member)(systems, y0)
+
+
+def _shard(tree, devices):
+    """Place the member axis of ``tree``'s arrays across ``devices`` (its length must be a
+    multiple of their number)."""
+    from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+    sharding = NamedSharding(Mesh(np.array(devices), ("member",)), PartitionSpec("member"))
+    return jax.tree_util.tree_map(
+        lambda a: jax.device_put(a, sharding) if eqx.is_array(a) else a, tree)
+
+
+class _Member:
+    """Where one member stands: its last committed segment and state, steps, status."""
+
+    def __init__(self, meta, recorder):
+        self.meta, self.recorder = meta, recorder
+        self.segment, self.state = -1, None
+        self.stats = {"num_steps": 0, "num_rejected": 0}
+        self.status, self.message, self.done = "running", "", False
+
+    def checkpoint(self):
+        return Checkpoint(self.segment, self.state, **self.stats)
+
+
+def _stored_member(member, stored, where):
+    """Take over a recorder's stored run: a finished or stopped one stays as it is, a
+    running or interrupted one continues; another run's is refused."""
+    for key in ("model", "profile", "solver", "coupling", "t_end"):
+        mine, theirs = member.meta.attrs[key], stored.attrs.get(key)
+        if _canonical(mine) != _canonical(theirs):
+            raise RunUpError(f"cannot resume {where}: its {key} differs from this sweep "
+                             f"member's ({_first_difference(theirs, mine)})")
+    if stored.status not in (*CONTINUABLE, *STOPPED, "ok"):
+        raise RunUpError(f"cannot resume {where}: unknown status {stored.status!r}")
+    if stored.checkpoint is None:
+        raise RunUpError(f"cannot resume {where}: it holds no committed segment")
+    _check_state_basis(stored.attrs.get("state_basis"), member.meta.attrs["state_basis"], where)
+    cp = stored.checkpoint
+    member.segment, member.state = cp.segment, np.asarray(cp.state)
+    member.stats = {"num_steps": cp.num_steps, "num_rejected": cp.num_rejected}
+    if stored.status not in CONTINUABLE:
+        member.status, member.message, member.done = stored.status, stored.message, True
+
+
+def simulate_sweep(
+    model,
+    paths,
+    values,
+    profile: AbstractSpeedProfile | None = None,
+    *,
+    recorders=None,
+    coupling: str = "rigid",
+    settings: SolverSettings | None = None,
+    t_end: float | None = None,
+    progress: bool = True,
+    where=None,
+    batch_size: int | None = None,
+    devices=None,
+) -> list[RunOutcome]:
+    """Run-ups of ``model`` with ``values[i]`` at ``paths`` for every member ``i``.
+
+    Args:
+        model: a :class:`rotorjax.Turbocharger`.
+        paths: parameter paths (rotorjax.model.parameter_paths), one per column.
+        values: (members x paths) parameter values.
+        profile, coupling, settings, t_end: as for :func:`rotorjax.dynamics.runup.simulate`.
+        recorders: one recorder per member (default: MemoryRecorders); a recorder that
+            holds a run of that member continues it (finished and stopped members stay).
+        where: a name per member's recorder for messages (default ``member <i>``).
+        batch_size: slots of the compiled batch (default: the members; more pads with
+            copies, so that batches of other sizes reuse one compiled solve).
+        devices: devices to shard the batch over (default ``jax.devices()``).
+
+    Returns one :class:`rotorjax.dynamics.runup.RunOutcome` per member. Ctrl-C records
+    ``interrupted`` for every unfinished member and raises
+    :class:`rotorjax.dynamics.runup.RunUpInterrupted`.
+    """
+    profile = LinearRamp() if profile is None else profile
+    settings = SolverSettings() if settings is None else settings
+    t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    paths = list(paths)
+    values = check_values(model, paths, values)
+    n = len(values)
+    recorders = [MemoryRecorder() for _ in range(n)] if recorders is None else list(recorders)
+    where = [f"member {i}" for i in range(n)] if where is None else list(where)
+    if len(recorders) != n or len(where) != n:
+        raise ValueError(f"simulate_sweep: {n} members, {len(recorders)} recorders")
+    devices = list(jax.devices() if devices is None else devices)
+    slots = max(n, batch_size or 0)
+    slots = -(-slots // len(devices)) * len(devices)  # a whole shard per device
+
+    systems = batched_systems(model, paths, values, coupling)
+    host = jax.tree_util.tree_map(lambda a: np.asarray(a) if eqx.is_array(a) else a, systems)
+    n_segments, segment, n_per_segment = sample_grid(profile, t_end, settings)
+    y_init, first = jax.tree_util.tree_map(np.asarray, _initial(systems, profile))
+
+    members = []
+    for i in range(n):
+        meta = run_meta(set_parameters(model, paths, values[i]), profile, settings, coupling,
+                        t_end, take(host, i))
+        meta.attrs["sweep_member"] = {"index": i, "parameters": dict(
+            zip(paths, values[i].tolist()))}
+        member = _Member(meta, recorders[i])
+        stored = recorders[i].start(meta)
+        if stored is None:
+            member.state = y_init[i]
+            recorders[i].append(np.zeros(1), {k: v[i][None] for k, v in first.items()},
+                                member.checkpoint())
+        else:
+            _stored_member(member, stored, where[i])
+        members.append(member)
+
+    wall_start = time.perf_counter()
+    start_segment = min((m.segment for m in members if not m.done), default=n_segments)
+    bar = tqdm(total=n_segments, initial=start_segment + 1, disable=not progress,
+               unit="seg", desc=f"sweep ({n} members)", dynamic_ncols=True)
+
+    def info(m):
+        return {"status": m.status, "message": m.message,
+                "wall_time_s": time.perf_counter() - wall_start, **m.stats}
+
+    try:
+        for k in range(start_segment + 1, n_segments):
+            active = [i for i, m in enumerate(members) if not m.done and m.segment == k - 1]
+            if not active:
+                bar.update(1)
+                continue
+            slot_member = np.array([i if i in active else active[0] for i in range(n)]
+                                   + [active[0]] * (slots - n))
+            y0 = np.stack([members[i].state for i in slot_member])
+            batch = (take(systems, jnp.asarray(slot_member)), jnp.asarray(y0))
+            if len(devices) > 1:
+                batch = _shard(batch, devices)
+            t0, t1 = k * segment, (k + 1) * segment
+            ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
+            ts[-1] = t1
+            sol = _batched_segment(batch[0], profile, batch[1], jnp.asarray(t0),
+                                   jnp.asarray(t1), jnp.asarray(ts), settings)
+            sol = jax.tree_util.tree_map(lambda a: np.asarray(a) if eqx.is_array(a) else a,
+                                         sol)
+            for i in active:
+                m, sol_i, system_i = members[i], take(sol, i), take(host, i)
+                m.stats["num_steps"] += int(sol_i.num_steps)
+                m.stats["num_rejected"] += int(sol_i.num_rejected_steps)
+                status, seg_t, channels, y_end, t_stop = finish_segment(
+                    system_i, profile, jnp.asarray(m.state), sol_i)
+                m.recorder.append(seg_t, channels, Checkpoint(k, y_end, **m.stats))
+                m.segment, m.state = k, np.asarray(y_end)  # committed
+                if status != "ok":
+                    m.status, m.done = status, True
+                    m.message = _stop_message(status, system_i, profile, sol_i,
+                                              m.meta.bearings, t_stop)
+                    m.recorder.finish(status, info(m))
+            bar.update(1)
+            bar.set_postfix(running=sum(not m.done for m in members),
+                            speed=f"{float(profile.speed_hz(t1)):.0f}Hz")
+    except KeyboardInterrupt:
+        bar.close()
+        for m in members:
+            if not m.done:
+                m.status = "interrupted"
+                m.message = (f"sweep interrupted: member kept up to t = "
+                             f"{(m.segment + 1) * segment:.6f} s")
+                m.recorder.finish("interrupted", info(m))
+        t = (min(m.segment for m in members) + 1) * segment
+        raise RunUpInterrupted(f"sweep interrupted at t = {t:.6f} s (every member's "
+                               "committed segments kept)", t) from None
+    bar.close()
+    for m in members:
+        if not m.done:
+            m.status, m.done = "ok", True
+            m.recorder.finish("ok", info(m))
+    return [RunOutcome(m.status, info(m), m.state, m.meta) for m in members]

@@ -1,0 +1,352 @@
+"""``rotorjax.sweep``: whole run-ups over a grid or a list of parameter sets, in memory or
+in a folder, on this process or on a Dask cluster.
+
+A sweep's folder (its store) holds ``sweep.json`` (what the sweep is: paths, values,
+profile, solver, coupling, t_end, model; a resume must match it), one run-up result file
+per member ``members/member_<i>.h5`` (rotorjax.io.results, written segment by segment,
+each segment committed atomically), ``members/member_<i>.json`` (the member's summary
+entry), and, once every member is done, ``summary.json`` (``{"members": [...]}``) and
+``stability.nc`` (the Sub 1/2/3 regimes of every member over rotor speed, netCDF4/HDF5).
+:meth:`SweepResult.load` reads a store; :attr:`SweepResult.data` is the members' samples
+as one xarray Dataset with a ``member`` axis and the parameter values as coordinates.
+
+Members are run in batches (``batch_size``), each batch one vmapped run-up
+(rotorjax.dynamics.sweep). With ``client`` (a ``dask.distributed.Client``) each batch is
+one task on the cluster: the workers write their members' files into the store (which
+must be a folder they all see), the summaries are gathered here. A task whose worker is
+lost is run again by Dask on another worker and continues its members' files from
+their last committed segments; a killed sweep continues the same way with
+``resume=True``.
+"""
+
+import itertools
+import json
+import re
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from rotorjax._version import __version__
+from rotorjax.dynamics.recorder import MemoryRecorder
+from rotorjax.dynamics.runup import (
+    RunUpError,
+    _canonical,
+    _first_difference,
+    check_t_end,
+    describe_pytree,
+)
+from rotorjax.dynamics.solve import SolverSettings
+from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
+from rotorjax.io.results import HDF5Recorder, RunUpResult
+from rotorjax.model.parameter_paths import check_values
+
+SPEC_FILE = "sweep.json"
+SUMMARY_FILE = "summary.json"
+STABILITY_FILE = "stability.nc"
+MEMBERS = "members"
+_MEMBER_FILE = re.compile(r"^member_\d+\.(h5|json)(\.lock|\.tmp)?$")
+
+
+def parameter_values(parameters: dict, grid: bool = True):
+    """``(paths, values)`` of a parameter dict ``{path: values}``: the product of the value
+    lists (``grid``, the first path varying slowest) or their rows taken together (a list
+    of points: every list of one length)."""
+    if not isinstance(parameters, dict) or not parameters:
+        raise ValueError("parameters: give a dict {path: values} with at least one path")
+    paths = list(parameters)
+    columns = []
+    for path in paths:
+        column = np.atleast_1d(np.asarray(parameters[path], dtype=float))
+        if column.ndim != 1 or column.size == 0:
+            raise ValueError(f"{path}: give a non-empty list of values")
+        columns.append(column)
+    if grid:
+        values = np.array(list(itertools.product(*columns)), dtype=float)
+    else:
+        lengths = {len(c) for c in columns}
+        if len(lengths) > 1:
+            raise ValueError(f"parameters: a list of points needs one length for every "
+                             f"path, got {dict(zip(paths, map(len, columns)))}")
+        values = np.stack(columns, axis=1)
+    return paths, values.reshape(-1, len(paths))
+
+
+def member_file(out, i) -> Path:
+    return Path(out) / MEMBERS / f"member_{i:05d}.h5"
+
+
+def _spec(model, paths, values, profile, settings, coupling, t_end) -> dict:
+    return {"rotorjax_version": __version__, "paths": list(paths),
+            "values": np.asarray(values).tolist(), "coupling": coupling, "t_end": t_end,
+            "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
+            "solver": settings.as_dict(), "model": describe_pytree(model)}
+
+
+def _check_spec(out, spec):
+    path = Path(out) / SPEC_FILE
+    if not path.is_file():
+        raise RunUpError(f"cannot resume the sweep in {out}: no {SPEC_FILE} there")
+    try:
+        stored = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise RunUpError(f"cannot resume the sweep in {out}: {path} is unreadable "
+                         f"({error})") from None
+    for key in ("paths", "values", "coupling", "t_end", "profile", "solver", "model"):
+        if _canonical(stored.get(key)) != _canonical(spec[key]):
+            raise RunUpError(f"cannot resume the sweep in {out}: its {key} differs from this "
+                             f"sweep's ({_first_difference(stored.get(key), spec[key])})")
+
+
+def _clear_members(out):
+    folder = Path(out) / MEMBERS
+    for name in (Path(out) / SUMMARY_FILE, Path(out) / STABILITY_FILE):
+        name.unlink(missing_ok=True)
+    if folder.is_dir():
+        for file in folder.iterdir():
+            if _MEMBER_FILE.match(file.name):
+                file.unlink()
+
+
+def run_batch(model, paths, values, indices, profile, t_end, settings, coupling, out,
+              progress=False, batch_size=None):
+    """Run members ``indices`` (rows of ``values``) as one vmapped batch and summarise
+    them: ``[(index, summary entry, regimes, result or None), ...]``.
+
+    With ``out``, each member continues its file there if it has one (a rerun of a lost
+    batch, a resume) and its entry goes to ``members/member_<i>.json``; the result in
+    the list is then None (read it from the file). This is the task a Dask worker runs.
+    """
+    import rotorjax  # noqa: F401 -- float64 and the XLA threads, before any JAX work
+    from rotorjax.analysis.sweep_summary import member_summary
+    from rotorjax.dynamics.sweep import simulate_sweep
+
+    indices = list(indices)
+    rows = np.asarray(values, dtype=float)[indices]
+    if out is None:
+        recorders = [MemoryRecorder() for _ in indices]
+    else:
+        files = [member_file(out, i) for i in indices]
+        files[0].parent.mkdir(parents=True, exist_ok=True)
+        recorders = [HDF5Recorder(f, resume=f.is_file()) for f in files]
+    try:
+        outcomes = simulate_sweep(model, paths, rows, profile, recorders=recorders,
+                                  coupling=coupling, settings=settings, t_end=t_end,
+                                  progress=progress, batch_size=batch_size,
+                                  where=[f"member {i}" if out is None else str(member_file(
+                                      out, i)) for i in indices])
+    finally:
+        for recorder in recorders:
+            if out is not None:
+                recorder.close()
+    done = []
+    for k, i in enumerate(indices):
+        if out is None:
+            result = RunUpResult.from_memory(recorders[k], outcomes[k])
+        else:
+            result = RunUpResult.load(member_file(out, i))
+        entry, regimes = member_summary(result, dict(zip(paths, rows[k].tolist())))
+        if out is not None:
+            member_file(out, i).with_suffix(".json").write_text(json.dumps(entry, indent=2))
+        done.append((i, entry, regimes, result if out is None else None))
+    return done
+
+
+def _as_numpy(tree):
+    """Leaves as numpy arrays: a model shipped to a worker is rebuilt there with float64
+    (a JAX array unpickled before rotorjax enabled float64 would become float32)."""
+    import equinox as eqx
+    import jax
+
+    return jax.tree_util.tree_map(lambda a: np.asarray(a) if eqx.is_array(a) else a, tree)
+
+
+def sweep(
+    model,
+    parameters: dict,
+    profile: AbstractSpeedProfile | None = None,
+    *,
+    t_end: float | None = None,
+    grid: bool = True,
+    settings: SolverSettings | None = None,
+    coupling: str = "rigid",
+    out: str | Path | None = None,
+    resume: bool = False,
+    progress: bool = True,
+    batch_size: int | None = None,
+    client=None,
+) -> "SweepResult":
+    """Run-ups of ``model`` for every parameter set of ``parameters``.
+
+    Args:
+        model: a :class:`rotorjax.Turbocharger`.
+        parameters: ``{path: values}``; paths as in model files
+            (``bearings.inner.clearance`` every bearing, ``bearings[0].inner.clearance``
+            one, ``rotor.unbalances[1].mass_radius``, ...; ``rotorjax.parameter_paths``
+            lists a model's).
+        grid: every combination of the values (True) or one member per row (False: a
+            list of points, e.g. a Latin hypercube; every list of one length).
+        profile, t_end, settings, coupling: as for :func:`rotorjax.run_up`.
+        out: the sweep's folder (module docstring); None keeps everything in memory.
+        resume: continue the sweep in ``out`` (same parameters, model, profile, solver).
+        batch_size: members per vmapped batch (default: all in one).
+        client: a ``dask.distributed.Client``: each batch is one task on its cluster
+            (needs ``out``, a folder every worker can write).
+
+    Returns a :class:`SweepResult`. A member that stops early (contact, ...) keeps its
+    status and data; the others go on.
+    """
+    profile = LinearRamp() if profile is None else profile
+    settings = SolverSettings() if settings is None else settings
+    t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    paths, values = parameter_values(parameters, grid)
+    values = check_values(model, paths, values)
+    if resume and out is None:
+        raise RunUpError("resume=True needs out= (the folder of the sweep to continue)")
+    if client is not None and out is None:
+        raise ValueError("client=: a distributed sweep needs out= (a folder every worker "
+                         "can write)")
+    size = len(values) if batch_size is None else int(batch_size)
+    if size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    batches = [list(range(a, min(a + size, len(values)))) for a in range(0, len(values), size)]
+    if out is not None:
+        out = Path(out)
+        spec = _spec(model, paths, values, profile, settings, coupling, t_end)
+        if resume:
+            _check_spec(out, spec)
+        else:
+            out.mkdir(parents=True, exist_ok=True)
+            _clear_members(out)
+            (out / SPEC_FILE).write_text(json.dumps(spec, indent=2))
+    args = (paths, values)
+    if client is None:
+        done = []
+        for batch in batches:
+            done += run_batch(model, *args, batch, profile, t_end, settings, coupling, out,
+                              progress=progress, batch_size=size)
+    else:
+        done = _run_on_cluster(client, _as_numpy(model), args, batches, profile, t_end,
+                               settings, coupling, out, size, progress)
+    done.sort(key=lambda d: d[0])
+    result = SweepResult(paths, values, [d[1] for d in done], [d[2] for d in done],
+                         [d[3] for d in done] if out is None else None, out)
+    if out is not None:
+        result.save_summary(out)
+    return result
+
+
+def _run_on_cluster(client, model, args, batches, profile, t_end, settings, coupling, out,
+                    size, progress):
+    from dask.distributed import as_completed
+    from tqdm.auto import tqdm
+
+    futures = [client.submit(run_batch, model, *args, batch, profile, t_end, settings,
+                             coupling, str(out), False, size, key=f"rotorjax-batch-{k}",
+                             pure=False)
+               for k, batch in enumerate(batches)]
+    done = []
+    with tqdm(total=sum(map(len, batches)), disable=not progress, unit="member",
+              desc="sweep (dask)") as bar:
+        for future in as_completed(futures):
+            part = future.result()
+            done += part
+            bar.update(len(part))
+    return done
+
+
+class SweepResult:
+    """A sweep: its parameters, the per-member summary table and regimes, the members'
+    run-ups (in memory, or the files of its folder)."""
+
+    def __init__(self, paths, values, entries, regimes, results=None, out=None):
+        self.paths = list(paths)
+        self.values = np.asarray(values, dtype=float).reshape(-1, len(self.paths))
+        self.summary = list(entries)
+        self._regimes = list(regimes)
+        self._results = results
+        self.out = None if out is None else Path(out)
+
+    def __len__(self):
+        return len(self.summary)
+
+    def __repr__(self):
+        counts = {s: self.status.count(s) for s in dict.fromkeys(self.status)}
+        return f"SweepResult(members={len(self)}, parameters={self.paths}, status={counts})"
+
+    @property
+    def status(self) -> list[str]:
+        return [entry["status"] for entry in self.summary]
+
+    def member(self, i) -> RunUpResult:
+        """Member ``i``'s run-up."""
+        if self._results is not None:
+            return self._results[i]
+        return RunUpResult.load(member_file(self.out, i))
+
+    def table(self):
+        """The summary as a ``pandas.DataFrame``, one row per member: the parameters,
+        status, Sub onsets, Sub 2 frequencies and band, eccentricities, steps."""
+        import pandas as pd
+
+        rows = []
+        for entry in self.summary:
+            row = dict(entry["parameters"])
+            for key, value in entry.items():
+                if key == "parameters" or isinstance(value, dict):
+                    continue
+                if key == "sub2_band_hz":
+                    low, high = value if value else (None, None)
+                    row["sub2_band_low_hz"], row["sub2_band_high_hz"] = low, high
+                else:
+                    row[key] = value
+            rows.append(row)
+        return pd.DataFrame(rows).rename_axis("member")
+
+    @property
+    def stability(self) -> xr.Dataset:
+        """Sub 1/2/3 present (1/0) and the Sub 2 frequency over ``(member, speed_hz)``."""
+        from rotorjax.analysis.sweep_summary import stability_dataset
+
+        return stability_dataset(self._regimes, self.paths, self.values)
+
+    @property
+    def data(self) -> xr.Dataset:
+        """Every member's samples (docs/results.md) with a ``member`` axis first, the
+        parameter values as coordinates over it and ``status`` per member; a member that
+        stopped early is NaN after its stop."""
+        members = [self.member(i).data for i in range(len(self))]
+        data = xr.concat(members, dim="member", join="outer", combine_attrs="drop",
+                         data_vars="all", coords="minimal", compat="override")
+        coords = {p: ("member", self.values[:, j]) for j, p in enumerate(self.paths)}
+        data = data.assign_coords(member=np.arange(len(self)), **coords)
+        data["status"] = ("member", np.asarray(self.status, dtype=str))
+        data.attrs["parameters"] = json.dumps(self.paths)
+        return data
+
+    def save_summary(self, out):
+        """``summary.json`` and ``stability.nc`` into the folder ``out``."""
+        out = Path(out)
+        (out / SUMMARY_FILE).write_text(json.dumps({"parameters": self.paths,
+                                                    "members": self.summary}, indent=2))
+        self.stability.to_netcdf(out / STABILITY_FILE, engine="h5netcdf")
+
+    @classmethod
+    def load(cls, out) -> "SweepResult":
+        """A finished sweep's folder (``summary.json`` and ``stability.nc``)."""
+        out = Path(out)
+        summary = json.loads((out / SUMMARY_FILE).read_text())
+        paths = summary["parameters"]
+        entries = summary["members"]
+        values = [[e["parameters"][p] for p in paths] for e in entries]
+        with xr.open_dataset(out / STABILITY_FILE, engine="h5netcdf") as stability:
+            stability = stability.load()
+        regimes = []
+        for i in range(len(entries)):
+            row = stability.isel(member=i)
+            reached = np.isfinite(row["sub1"].values)
+            regimes.append({"speed_hz": stability["speed_hz"].values[reached],
+                            **{n: row[n].values[reached]
+                               for n in ("sub1", "sub2", "sub3", "sub2_freq_hz")}}
+                           if reached.any() else None)
+        return cls(paths, values, entries, regimes, None, out)

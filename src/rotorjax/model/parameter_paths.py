@@ -1,0 +1,209 @@
+"""Parameter paths: the float leaves of a turbocharger model, spelled as in model files.
+
+A path names one value of :class:`rotorjax.Turbocharger` with the keys of the model
+file (rotorjax.io.config): ``bearings[0].inner.clearance``, ``rotor.unbalances[1].mass_radius``,
+``rotor.disks[0].Ip``, ``rotor.outer_diameters[4]``, ``rotor.material.E``,
+``model.gravity``. A list (or array) written without an index means every item:
+``bearings.inner.clearance`` is the inner clearance of every bearing, set to one value.
+Only float leaves are parameters; node numbers, ``n_modes`` and names are structure.
+
+:func:`parameter_paths` lists the paths a model has; :func:`resolve` turns a path into
+the leaves it sets (a :class:`ParameterPathError` names a bad path and the nearest
+valid ones); :func:`set_parameters` returns the model with new values, jit-, vmap- and
+grad-able in the values (``eqx.tree_at``, no constructor runs).
+"""
+
+import difflib
+import re
+from typing import NamedTuple
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+
+
+class ParameterPathError(ValueError):
+    """A parameter path that names no float leaf of the model."""
+
+
+class Leaf(NamedTuple):
+    """One concrete parameter: its path, how to reach its array, and the element in it."""
+
+    path: str
+    """Fully indexed, e.g. ``bearings[1].inner.clearance``."""
+    tokens: tuple
+    """``((name, index or None), ...)`` of the path."""
+    steps: tuple
+    """Attribute names and tuple indices from the model to the leaf array."""
+    element: int | None
+    """Index into a 1-D array leaf (``rotor.outer_diameters[4]``), None for a scalar."""
+
+
+_FILM_KEYS = ("radius", "length", "clearance", "viscosity")
+_SHAFT_ARRAYS = ("nodes", "outer_diameters", "inner_diameters")
+_TOKEN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def _scalar(path, tokens, steps):
+    return [Leaf(path, tuple(tokens), tuple(steps), None)]
+
+
+def _array(base, tokens, steps, value):
+    return [Leaf(f"{base}[{i}]", (*tokens[:-1], (tokens[-1][0], i)), tuple(steps), i)
+            for i in range(int(np.size(value)))]
+
+
+def _leaves(model) -> list[Leaf]:
+    """Every float parameter of ``model`` in model-file spelling."""
+    out = _scalar("model.gravity", [("model", None), ("gravity", None)], ["gravity"])
+    rotor = model.rotor
+    shaft = getattr(rotor, "shaft", None)
+    if shaft is not None:  # an FE rotor (a rotor from matrices has only its unbalances)
+        for name in _SHAFT_ARRAYS:
+            out += _array(f"rotor.{name}", [("rotor", None), (name, None)],
+                          ["rotor", "shaft", name], getattr(shaft, name))
+        for name in ("E", "G", "rho"):
+            out += _scalar(f"rotor.material.{name}",
+                           [("rotor", None), ("material", None), (name, None)],
+                           ["rotor", "shaft", "material", name])
+    for group, keys in (("disks", ("mass", "Ip", "Id")),
+                        ("unbalances", ("mass_radius", "phase"))):
+        for i in range(len(getattr(rotor, group, ()))):
+            for key in keys:
+                out += _scalar(f"rotor.{group}[{i}].{key}",
+                               [("rotor", None), (group, i), (key, None)],
+                               ["rotor", group, i, key])
+    for i in range(len(model.bearings)):
+        for key in ("ring_mass", "ring_inertia"):
+            out += _scalar(f"bearings[{i}].{key}", [("bearings", i), (key, None)],
+                           ["bearings", i, key])
+        for side in ("inner", "outer"):
+            for key in _FILM_KEYS:
+                out += _scalar(f"bearings[{i}].{side}.{key}",
+                               [("bearings", i), (side, None), (key, None)],
+                               ["bearings", i, side, key])
+    return out
+
+
+def _general(path: str) -> str:
+    """The path with its indices dropped (``bearings.inner.clearance``)."""
+    return re.sub(r"\[\d+\]", "", path)
+
+
+def parameter_paths(model, every: bool = True) -> list[str]:
+    """The parameter paths of ``model``: fully indexed, and (``every``) the index-free
+    forms that set every item of a list at once."""
+    concrete = [leaf.path for leaf in _leaves(model)]
+    if not every:
+        return concrete
+    general = list(dict.fromkeys(_general(p) for p in concrete))
+    return general + [p for p in concrete if p not in general]
+
+
+def _parse(path: str) -> tuple:
+    if not isinstance(path, str) or not path:
+        raise ParameterPathError(f"parameter path must be a non-empty string, got {path!r}")
+    tokens = []
+    for part in path.split("."):
+        match = _TOKEN.match(part)
+        if match is None:
+            raise ParameterPathError(f"parameter path {path!r}: cannot read {part!r} (expected "
+                                     "a key or key[index], e.g. bearings[0].inner.clearance)")
+        name, index = match.groups()
+        tokens.append((name, None if index is None else int(index)))
+    return tuple(tokens)
+
+
+def _matches(query, tokens) -> bool:
+    return len(query) == len(tokens) and all(
+        qn == tn and (qi is None or qi == ti) for (qn, qi), (tn, ti) in zip(query, tokens))
+
+
+def resolve(model, path: str) -> list[Leaf]:
+    """The leaves ``path`` sets (several for an index-free list path). Raises
+    :class:`ParameterPathError` naming the path and the nearest valid ones."""
+    query = _parse(path)
+    found = [leaf for leaf in _leaves(model) if _matches(query, leaf.tokens)]
+    if not found:
+        valid = parameter_paths(model)
+        near = difflib.get_close_matches(path, valid, n=3, cutoff=0.5) or valid[:3]
+        raise ParameterPathError(f"unknown parameter path {path!r}; nearest valid: "
+                                 f"{', '.join(near)} (rotorjax.parameter_paths(model) lists "
+                                 "all)")
+    return found
+
+
+def _get(tree, steps):
+    for step in steps:
+        tree = tree[step] if isinstance(step, int) else getattr(tree, step)
+    return tree
+
+
+def resolve_all(model, paths) -> list[list[Leaf]]:
+    """``resolve`` of each path; two paths that set one leaf are refused."""
+    resolved = [resolve(model, p) for p in paths]
+    seen = {}
+    for path, leaves in zip(paths, resolved):
+        for leaf in leaves:
+            if leaf.path in seen:
+                raise ParameterPathError(f"parameter paths {seen[leaf.path]!r} and {path!r} "
+                                         f"both set {leaf.path}")
+            seen[leaf.path] = path
+    return resolved
+
+
+def current_values(model, paths) -> np.ndarray:
+    """The model's value of each path (the first leaf's, for an index-free path)."""
+    values = []
+    for leaves in resolve_all(model, paths):
+        leaf = leaves[0]
+        array = np.asarray(_get(model, leaf.steps))
+        values.append(float(array if leaf.element is None else array[leaf.element]))
+    return np.asarray(values)
+
+
+def check_values(model, paths, values) -> np.ndarray:
+    """``values`` as a float array (members x paths): finite, and > 0 for every path whose
+    model value is > 0 (clearances, masses, viscosities stay positive)."""
+    values = np.asarray(values, dtype=float)
+    values = values.reshape(-1, len(paths)) if values.ndim < 2 else values
+    if values.shape[1] != len(paths):
+        raise ValueError(f"parameter values: {values.shape[1]} columns for {len(paths)} paths")
+    base = current_values(model, paths)
+    for j, path in enumerate(paths):
+        column = values[:, j]
+        if not np.isfinite(column).all():
+            raise ValueError(f"{path}: values must be finite, got {column.tolist()}")
+        if base[j] > 0 and not (column > 0).all():
+            raise ValueError(f"{path}: values must be > 0 (the model's is {base[j]:g}), got "
+                             f"{column[column <= 0].tolist()}")
+    return values
+
+
+def set_parameters(model, paths, values):
+    """``model`` with ``values[j]`` at ``paths[j]`` (every leaf an index-free path names).
+
+    Works on traced ``values`` (jit, vmap, grad): the model's structure is unchanged and
+    no constructor check runs (check concrete values with :func:`check_values`).
+    """
+    resolved = resolve_all(model, paths)
+    values = jnp.asarray(values, dtype=float)
+    by_array = {}  # steps -> (scalar value) or [(element, value), ...]
+    for j, leaves in enumerate(resolved):
+        for leaf in leaves:
+            if leaf.element is None:
+                by_array[leaf.steps] = values[j]
+            else:
+                by_array.setdefault(leaf.steps, []).append((leaf.element, values[j]))
+    steps = list(by_array)
+
+    def replacement(key):
+        old = jnp.asarray(_get(model, key), dtype=float)
+        update = by_array[key]
+        if not isinstance(update, list):
+            return jnp.broadcast_to(update, old.shape).astype(old.dtype)
+        index = np.array([e for e, _ in update])
+        return old.at[index].set(jnp.stack([v for _, v in update]))
+
+    return eqx.tree_at(lambda m: [_get(m, key) for key in steps], model,
+                       [replacement(key) for key in steps])
