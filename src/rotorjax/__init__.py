@@ -121,3 +121,10 @@ from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E
 from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
 from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
 from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
+
+# --- sweeps of whole run-ups (issue 12) ---
+from rotorjax.io.sweeps import SweepResult as SweepResult  # noqa: E402
+from rotorjax.io.sweeps import sweep as sweep  # noqa: E402
+from rotorjax.model.parameter_paths import ParameterPathError as ParameterPathError  # noqa: E402
+from rotorjax.model.parameter_paths import parameter_paths as parameter_paths  # noqa: E402
+from rotorjax.model.parameter_paths import set_parameters as set_parameters  # noqa: E402

@@ -413,3 +413,9 @@ def compare(
         (out / "comparison.json").write_text(json.dumps(comparison, indent=2))
         (out / "comparison.md").write_text(table)
     typer.echo(table)
+
+
+# Registered last: the sweep command's module uses the helpers above.
+from rotorjax.sweep_cli import sweep_command  # noqa: E402
+
+app.command("sweep")(sweep_command)

@@ -8,6 +8,8 @@ frequencies it showed. Its regimes over rotor speed (Sub 1/2/3 present or not,
 :func:`stability_dataset` puts every member on one rotor-speed axis.
 """
 
+import json
+
 import numpy as np
 import xarray as xr
 
@@ -64,7 +66,8 @@ def stability_dataset(regimes, paths, values) -> xr.Dataset:
     member's window nearest in speed, NaN beyond the speed it reached).
 
     Variables ``sub1``, ``sub2``, ``sub3`` (1 present, 0 absent) and ``sub2_freq_hz``
-    over ``(member, speed_hz)``; coordinates: the parameter paths over ``member``.
+    over ``(member, speed_hz)``; coordinates: the parameter
+    paths over ``member`` (attribute ``parameters``: their names, as JSON).
     """
     found = [r for r in regimes if r is not None]
     speed = max((r["speed_hz"] for r in found), key=len) if found else np.zeros(0)
@@ -85,4 +88,4 @@ def stability_dataset(regimes, paths, values) -> xr.Dataset:
     coords = {"member": np.arange(len(regimes)), "speed_hz": speed,
               **{p: ("member", values[:, j]) for j, p in enumerate(paths)}}
     return xr.Dataset({n: (("member", "speed_hz"), out[n]) for n in names}, coords=coords,
-                      attrs={"parameters": list(paths)})
+                      attrs={"parameters": json.dumps(list(paths))})

@@ -22,6 +22,7 @@ their last committed segments; a killed sweep continues the same way with
 import itertools
 import json
 import re
+import uuid
 from pathlib import Path
 
 import numpy as np
@@ -109,15 +110,22 @@ def _clear_members(out):
 
 
 def run_batch(model, paths, values, indices, profile, t_end, settings, coupling, out,
-              progress=False, batch_size=None):
+              progress=False, batch_size=None, compile_cache=None):
     """Run members ``indices`` (rows of ``values``) as one vmapped batch and summarise
     them: ``[(index, summary entry, regimes, result or None), ...]``.
 
     With ``out``, each member continues its file there if it has one (a rerun of a lost
     batch, a resume) and its entry goes to ``members/member_<i>.json``; the result in
-    the list is then None (read it from the file). This is the task a Dask worker runs.
+    the list is then None (read it from the file). This is the task a Dask worker runs;
+    ``compile_cache``: a folder for JAX's persistent compile cache (a restarted worker
+    then reuses the compiled solve).
     """
     import rotorjax  # noqa: F401 -- float64 and the XLA threads, before any JAX work
+
+    if compile_cache is not None:
+        from rotorjax._runtime import enable_compilation_cache
+
+        enable_compilation_cache(Path(compile_cache))
     from rotorjax.analysis.sweep_summary import member_summary
     from rotorjax.dynamics.sweep import simulate_sweep
 
@@ -238,12 +246,15 @@ def sweep(
 
 def _run_on_cluster(client, model, args, batches, profile, t_end, settings, coupling, out,
                     size, progress):
+    import jax
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
 
+    cache = jax.config.jax_compilation_cache_dir
+    token = uuid.uuid4().hex[:8]
     futures = [client.submit(run_batch, model, *args, batch, profile, t_end, settings,
-                             coupling, str(out), False, size, key=f"rotorjax-batch-{k}",
-                             pure=False)
+                             coupling, str(out), False, size, cache,
+                             key=f"rotorjax-sweep-{token}-batch-{k}", pure=False)
                for k, batch in enumerate(batches)]
     done = []
     with tqdm(total=sum(map(len, batches)), disable=not progress, unit="member",

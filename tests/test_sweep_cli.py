@@ -1,0 +1,86 @@
+"""``rotorjax sweep``: the command, its files, its errors."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+import rotorjax as rj
+from rotorjax.cli import app
+
+runner = CliRunner()
+T_END = "0.02"  # one segment of the passenger-car run-up (0 -> 7 Hz)
+
+
+@pytest.mark.slow
+def test_sweep_command_member_with_the_preset_values_equals_the_run_up_command(tmp_path):
+    out = tmp_path / "sweep"
+    result = runner.invoke(app, ["sweep", "--preset", "passenger-car", "--param",
+                                 "bearings.inner.clearance=13e-6:14e-6:2", "--t-end", T_END,
+                                 "--out", str(out), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert "2 members (2 ok)" in result.output
+    summary = json.loads((out / "summary.json").read_text())
+    members = summary["members"]
+    assert [m["parameters"] for m in members] == [{"bearings.inner.clearance": 13e-6},
+                                                  {"bearings.inner.clearance": 14e-6}]
+    assert {"status", "sub1_onset_hz", "sub1_to_sub2_hz", "sub3_onset_hz",
+            "sub2_freq_at_630hz", "max_eccentricity_inner", "max_eccentricity_outer",
+            "n_steps"} <= set(members[0])
+    for name in ("stability_map.png", "onsets.png", "sub2_band.png"):
+        assert (out / name).stat().st_size > 5_000, name
+    loaded = rj.SweepResult.load(out)
+    assert loaded.status == ["ok", "ok"]
+    assert loaded.stability["sub1"].dims == ("member", "speed_hz")
+
+    single = tmp_path / "single"
+    ran = runner.invoke(app, ["run-up", "--preset", "passenger-car", "--t-end", T_END,
+                              "--out", str(single), "--no-progress"])
+    assert ran.exit_code == 0, ran.output
+    reference = rj.RunUpResult.load(single / "runup.h5")
+    member = rj.RunUpResult.load(out / "members" / "member_00000.h5")
+    np.testing.assert_array_equal(member["time"].values, reference["time"].values)
+    for name in ("journal_disp", "ring_disp", "probe_disp", "ring_speed_hz"):
+        scale = np.max(np.abs(reference[name].values))
+        np.testing.assert_allclose(member[name].values, reference[name].values, rtol=1e-7,
+                                   atol=1e-7 * scale, err_msg=name)
+    other = rj.RunUpResult.load(out / "members" / "member_00001.h5")
+    assert float(other.data["clearance_inner"][0]) == 14e-6
+    run_summary = json.loads((single / "summary.json").read_text())
+    assert members[0]["n_steps"] == run_summary["n_steps"]
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--param", "bearings.inner.clearence=1e-5:2e-5:2"],
+     "Error: --param: unknown parameter path 'bearings.inner.clearence'; nearest valid: "
+     "bearings.inner.clearance"),
+    (["--param", "bearings.inner.clearance=1e-5:2e-5"], "Error: --param bearings.inner."
+     "clearance: cannot read '1e-5:2e-5'"),
+    (["--param", "bearings.inner.clearance"], "Error: --param: expected PATH=START:STOP:N"),
+    (["--param", "bearings.inner.clearance=1e-5,-1e-5"], "must be > 0"),
+    (["--param", "model.gravity=0,9.81", "--workers", "2", "--scheduler", "tcp://x:1"],
+     "Error: --workers/--scheduler: give one of them"),
+    ([], "Error: --param: give at least one"),
+])
+def test_sweep_command_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
+    result = runner.invoke(app, ["sweep", "--out", str(tmp_path / "o"), *args])
+    assert result.exit_code == 2, result.output
+    assert message in result.output
+    assert "Traceback" not in result.output
+
+
+def test_sweep_file_reads_lists_and_ranges(tmp_path):
+    from rotorjax.sweep_cli import read_sweep_file
+
+    file = tmp_path / "sweep.toml"
+    file.write_text('grid = false\n[parameters]\n"bearings[0].inner.clearance" = [1e-5, 2e-5]\n'
+                    '"bearings.outer.clearance" = "2e-5:3e-5:2"\n')
+    parameters, grid = read_sweep_file(file)
+    assert grid is False
+    assert parameters == {"bearings[0].inner.clearance": [1e-5, 2e-5],
+                          "bearings.outer.clearance": [2e-5, 3e-5]}
+    file.write_text('[parameters]\nbearings.inner.clearance = [1e-5]\n')  # unquoted dots
+    result = runner.invoke(app, ["sweep", "--sweep-file", str(file), "--out",
+                                 str(tmp_path / "o")])
+    assert result.exit_code == 2 and "quote a path with dots" in result.output
