@@ -5,6 +5,11 @@ at 300 Hz) is shared by the tests of this module; each member is checked against
 single run-up of its own model (an independent, unbatched computation).
 """
 
+import os
+import signal
+import threading
+import time
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -186,3 +191,55 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(model, swept, tmp_pa
     assert loaded.summary == resumed.summary
     np.testing.assert_array_equal(loaded.stability["sub1"].values,
                                   resumed.stability["sub1"].values)
+
+
+# --- on a Dask cluster ------------------------------------------------------------------
+
+
+def _kill_the_worker_of(client, batch, member_file, killed, timeout=240.0):
+    """SIGKILL the worker process that runs task ``...-batch-<batch>`` once its member
+    file exists (the batch is under way); ``killed`` gets that worker's address."""
+    pids = client.run(os.getpid)
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not member_file.exists():
+        time.sleep(0.02)
+    for address, keys in client.processing().items():
+        if any(str(key).endswith(f"-batch-{batch}") for key in keys):
+            killed.append(address)
+            os.kill(pids[address], signal.SIGKILL)
+            return
+
+
+@pytest.mark.slow
+def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp_path):
+    """2 single-threaded worker processes, 2 batches of 3 members (the compiled solve of
+    this module's sweep: the workers find it in the compile cache). The worker of batch 1
+    is killed while it runs; Dask runs the batch again, the other worker is untouched."""
+    distributed = pytest.importorskip("distributed")
+    rows = [(3e-5, 50e-6), (3e-5, 56e-6), (2e-5, 50e-6)] * 2  # batch 1 repeats batch 0
+    points = {PATHS[0]: [r[0] for r in rows], PATHS[1]: [r[1] for r in rows]}
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        before, killed = client.run(os.getpid), []
+        killer = threading.Thread(target=_kill_the_worker_of, args=(
+            client, 1, tmp_path / "members" / "member_00003.h5", killed), daemon=True)
+        killer.start()
+        result = rj.sweep(model, points, PROFILE, t_end=0.02, grid=False, settings=SETTINGS,
+                          out=tmp_path, batch_size=3, client=client, progress=False)
+        killer.join(timeout=5)
+        after = client.run(os.getpid)
+    assert killed, "the batch finished before its worker could be killed"
+    survivor = [a for a in before if a not in killed]
+    assert after.get(survivor[0]) == before[survivor[0]]  # never restarted
+    assert result.status == ["ok"] * 6
+    for i in range(3):
+        first, redone = result.member(i), result.member(i + 3)
+        np.testing.assert_array_equal(first["journal_disp"].values,
+                                      redone["journal_disp"].values)
+    # The same members as this module's sweep (its first segment).
+    n = len(result.member(0)["time"])
+    np.testing.assert_allclose(result.member(1)["journal_disp"].values,
+                               swept.member(2)["journal_disp"].values[:n], rtol=1e-9,
+                               atol=1e-15)
+    assert rj.SweepResult.load(tmp_path).status == ["ok"] * 6

@@ -103,7 +103,8 @@ class _Member:
 
 def _stored_member(member, stored, where):
     """Take over a recorder's stored run: a finished or stopped one stays as it is, a
-    running or interrupted one continues; another run's is refused."""
+    running or interrupted one continues; another run's is refused. False: the run was
+    killed before its first commit (it starts from the initial state)."""
     for key in ("model", "profile", "solver", "coupling", "t_end"):
         mine, theirs = member.meta.attrs[key], stored.attrs.get(key)
         if _canonical(mine) != _canonical(theirs):
@@ -112,6 +113,8 @@ def _stored_member(member, stored, where):
     if stored.status not in (*CONTINUABLE, *STOPPED, "ok"):
         raise RunUpError(f"cannot resume {where}: unknown status {stored.status!r}")
     if stored.checkpoint is None:
+        if stored.status in CONTINUABLE:  # killed before its first commit: start afresh
+            return False
         raise RunUpError(f"cannot resume {where}: it holds no committed segment")
     _check_state_basis(stored.attrs.get("state_basis"), member.meta.attrs["state_basis"], where)
     cp = stored.checkpoint
@@ -119,6 +122,7 @@ def _stored_member(member, stored, where):
     member.stats = {"num_steps": cp.num_steps, "num_rejected": cp.num_rejected}
     if stored.status not in CONTINUABLE:
         member.status, member.message, member.done = stored.status, stored.message, True
+    return True
 
 
 def simulate_sweep(
@@ -181,12 +185,10 @@ def simulate_sweep(
             zip(paths, values[i].tolist()))}
         member = _Member(meta, recorders[i])
         stored = recorders[i].start(meta)
-        if stored is None:
+        if stored is None or not _stored_member(member, stored, where[i]):
             member.state = y_init[i]
             recorders[i].append(np.zeros(1), {k: v[i][None] for k, v in first.items()},
                                 member.checkpoint())
-        else:
-            _stored_member(member, stored, where[i])
         members.append(member)
 
     wall_start = time.perf_counter()
