@@ -15,6 +15,11 @@ re-executes itself with it); the LSODA loop is then spread over N worker process
 On a GPU machine ``--gpu`` runs the rotorjax batches on the GPU (LSODA stays on the CPU).
 
 Run: ``python benchmarks/sweep.py`` (``--batch 1 8 32 128``, ``--devices 2``).
+
+``--runups T`` times whole segmented run-ups instead (``rotorjax.dynamics.sweep.
+simulate_sweep``, what ``rotorjax.sweep`` runs per batch): the same members from rest
+over the first T seconds of the preset's run-up, in memory, one compiled batched solve
+per segment; the first call of each batch size compiles and is timed apart.
 """
 
 import argparse
@@ -38,6 +43,8 @@ def parse_args(argv=None):
     p.add_argument("--no-lsoda", action="store_true", help="skip the SciPy loop")
     p.add_argument("--state-cache", default=None, help=".npz keeping the start state")
     p.add_argument("--json", default=None)
+    p.add_argument("--runups", type=float, default=None, metavar="T",
+                   help="time whole run-ups over [0, T] s instead of windows")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     return p.parse_args(argv)
 
@@ -69,6 +76,8 @@ def main(argv=None):
     from runup import NumpyConstants, log, machine_info, numba_rhs
 
     model, profile, settings = rj.presets.passenger_car(), rj.LinearRamp(), SolverSettings()
+    if args.runups is not None:
+        return _runups(args, model, profile, settings, log, machine_info)
     t0, t1 = args.t0, args.t0 + args.duration
     y0 = _start_state(model, profile, t0, args.state_cache, log)
     _, _, per_segment = sample_grid(profile, profile.t_end, settings)
@@ -121,6 +130,50 @@ def main(argv=None):
     if args.json:
         with open(args.json, "w") as f:
             json.dump(report, f, indent=2, default=float)
+    return 0
+
+
+def _runups(args, model, profile, settings, log, machine_info):
+    """Whole run-ups over [0, args.runups] of ``size`` members per batch size."""
+    import jax
+
+    from rotorjax.dynamics.sweep import simulate_sweep
+
+    paths = ["bearings.inner.viscosity"]
+    devices = jax.devices("gpu") if args.gpu else jax.devices("cpu")[:args.devices]
+    rows = []
+    for size in args.batch:
+        scales = np.linspace(0.95, 1.05, size) if size > 1 else np.ones(1)
+        values = (6e-3 * scales)[:, None]
+        log(f"run-ups of {size} member(s) over {args.runups} s: compiling ...")
+        start = time.perf_counter()
+        simulate_sweep(model, paths, values, profile, settings=settings, t_end=args.runups,
+                       progress=False, devices=devices)
+        first = time.perf_counter() - start
+        walls = []
+        for _ in range(args.repeat):
+            start = time.perf_counter()
+            outcomes = simulate_sweep(model, paths, values, profile, settings=settings,
+                                      t_end=args.runups, progress=False, devices=devices)
+            walls.append(time.perf_counter() - start)
+        wall = float(np.median(walls))
+        steps = [o.info["num_steps"] for o in outcomes]
+        row = {"batch": size, "devices": len(devices), "wall_s": wall,
+               "first_call_s": first, "per_member_s": wall / size,
+               "steps_max": int(max(steps)), "status": sorted({o.status for o in outcomes})}
+        rows.append(row)
+        log(json.dumps(row))
+    print(f"Machine: {machine_info()['cpu']}; whole run-ups over [0, {args.runups}] s, "
+          "members: inner viscosity x 0.95-1.05")
+    print("| members | devices | wall [s] | per member [s] | first call [s] | steps (max) |")
+    print("| ---: | ---: | ---: | ---: | ---: | ---: |")
+    for r in rows:
+        print(f"| {r['batch']} | {r['devices']} | {r['wall_s']:.2f} | {r['per_member_s']:.3f} "
+              f"| {r['first_call_s']:.1f} | {r['steps_max']} |")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"machine": machine_info(), "runups_s": args.runups, "rows": rows}, f,
+                      indent=2, default=float)
     return 0
 
 

@@ -26,9 +26,21 @@ def regime_category(sub1, sub2, sub3) -> np.ndarray:
     return np.where(np.isnan(sub1), np.nan, code)
 
 
+def short_names(paths) -> list[str]:
+    """The shortest dotted suffix of each path that tells the paths apart
+    (``inner.clearance``, ``outer.clearance``)."""
+    parts = [p.split(".") for p in paths]
+    for n in range(1, max(map(len, parts), default=1) + 1):
+        names = [".".join(p[-n:]) for p in parts]
+        if len(set(names)) == len(names):
+            return names
+    return list(paths)
+
+
 def _label(paths, row, skip=()) -> str:
-    return ", ".join(f"{p.split('.')[-1] if len(paths) > 1 else p} = {v:.4g}"
-                     for j, (p, v) in enumerate(zip(paths, row)) if j not in skip)
+    names = short_names(paths)
+    return ", ".join(f"{name} = {v:.4g}" for j, (name, v) in enumerate(zip(names, row))
+                     if j not in skip)
 
 
 def plot_stability_map(stability, target=None):
