@@ -237,13 +237,13 @@ def simulate_sweep(
                             speed=f"{float(profile.speed_hz(t1)):.0f}Hz")
     except KeyboardInterrupt:
         bar.close()
-        for m in members:
-            if not m.done:
-                m.status = "interrupted"
-                m.message = (f"sweep interrupted: member kept up to t = "
-                             f"{(m.segment + 1) * segment:.6f} s")
-                m.recorder.finish("interrupted", info(m))
-        t = (min(m.segment for m in members) + 1) * segment
+        running = [m for m in members if not m.done]
+        for m in running:
+            m.status = "interrupted"
+            m.message = (f"sweep interrupted: member kept up to t = "
+                         f"{(m.segment + 1) * segment:.6f} s")
+            m.recorder.finish("interrupted", info(m))
+        t = (min((m.segment for m in running), default=n_segments - 1) + 1) * segment
         raise RunUpInterrupted(f"sweep interrupted at t = {t:.6f} s (every member's "
                                "committed segments kept)", t) from None
     bar.close()

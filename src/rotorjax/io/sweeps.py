@@ -234,7 +234,7 @@ def sweep(
             done += run_batch(model, *args, batch, profile, t_end, settings, coupling, out,
                               progress=progress, batch_size=size)
     else:
-        done = _run_on_cluster(client, _as_numpy(model), args, batches, profile, t_end,
+        done = _run_on_cluster(client, _as_numpy(model), args, batches, _as_numpy(profile), t_end,
                                settings, coupling, out, size, progress)
     done.sort(key=lambda d: d[0])
     result = SweepResult(paths, values, [d[1] for d in done], [d[2] for d in done],
