@@ -19,6 +19,7 @@ import rotorjax as rj
 from rotorjax.dynamics import sweep as sweep_module
 from rotorjax.model.parameter_paths import (
     ParameterPathError,
+    check_values,
     parameter_paths,
     resolve,
     set_parameters,
@@ -85,6 +86,9 @@ def test_a_bad_path_is_one_clear_error_naming_the_nearest_valid_ones():
                        [1e-5, 2e-5])
     with pytest.raises(ValueError, match="must be > 0"):
         rj.sweep(model, {"bearings.inner.clearance": [1e-5, -1e-5]}, t_end=0.01)
+    with pytest.raises(ValueError, match=r"model.gravity: values must be >= 0"):
+        rj.sweep(model, {"model.gravity": [0.0, -9.81]}, t_end=0.01)
+    check_values(model, ["model.gravity", "rotor.unbalances[0].phase"], [[0.0, -1.0]])
 
 
 def test_set_parameters_under_jit_vmap_and_grad():

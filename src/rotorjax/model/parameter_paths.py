@@ -162,9 +162,15 @@ def current_values(model, paths) -> np.ndarray:
     return np.asarray(values)
 
 
+MAY_BE_ZERO = ("gravity", "mass_radius")
+"""Keys whose values may be 0 (no gravity, a balanced rotor); ``phase`` may be anything."""
+ANY_SIGN = ("phase",)
+
+
 def check_values(model, paths, values) -> np.ndarray:
     """``values`` as a float array (members x paths): finite, and > 0 for every path whose
-    model value is > 0 (clearances, masses, viscosities stay positive)."""
+    model value is > 0 (clearances, masses, viscosities stay positive), except >= 0 for
+    :data:`MAY_BE_ZERO` and any value for :data:`ANY_SIGN`."""
     values = np.asarray(values, dtype=float)
     values = values.reshape(-1, len(paths)) if values.ndim < 2 else values
     if values.shape[1] != len(paths):
@@ -174,9 +180,14 @@ def check_values(model, paths, values) -> np.ndarray:
         column = values[:, j]
         if not np.isfinite(column).all():
             raise ValueError(f"{path}: values must be finite, got {column.tolist()}")
-        if base[j] > 0 and not (column > 0).all():
-            raise ValueError(f"{path}: values must be > 0 (the model's is {base[j]:g}), got "
-                             f"{column[column <= 0].tolist()}")
+        key = _parse(path)[-1][0]
+        if key in ANY_SIGN or base[j] <= 0:
+            continue
+        zero_ok = key in MAY_BE_ZERO
+        bad = column < 0 if zero_ok else column <= 0
+        if bad.any():
+            raise ValueError(f"{path}: values must be {'>=' if zero_ok else '>'} 0 (the "
+                             f"model's is {base[j]:g}), got {column[bad].tolist()}")
     return values
 
 
