@@ -135,3 +135,9 @@ from rotorjax.io.audio import listen as listen  # noqa: E402
 from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
 from rotorjax.io.ross_import import RossImportError as RossImportError  # noqa: E402
 from rotorjax.io.ross_import import from_ross as from_ross  # noqa: E402
+# --- sweeps of whole run-ups (issue 12) ---
+from rotorjax.io.sweeps import SweepResult as SweepResult  # noqa: E402
+from rotorjax.io.sweeps import sweep as sweep  # noqa: E402
+from rotorjax.model.parameter_paths import ParameterPathError as ParameterPathError  # noqa: E402
+from rotorjax.model.parameter_paths import parameter_paths as parameter_paths  # noqa: E402
+from rotorjax.model.parameter_paths import set_parameters as set_parameters  # noqa: E402

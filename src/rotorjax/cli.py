@@ -519,3 +519,7 @@ def listen(
         fail(f"--out: cannot write {out}: {error.strerror or error}", EXIT_WRITE_FAILED)
     say(f"wrote {out}: {clip.channel} {clip.quantity}, {clip.duration_s:.2f} s at "
         f"{clip.rate} Hz (full scale {clip.scale:.3g} {clip.unit})")
+# Registered last: the sweep command's module uses the helpers above.
+from rotorjax.sweep_cli import sweep_command  # noqa: E402
+
+app.command("sweep")(sweep_command)
