@@ -71,7 +71,7 @@ def test_sweep_command_bad_input_is_one_line_and_exit_2(tmp_path, args, message)
 
 
 def test_sweep_file_reads_lists_and_ranges(tmp_path):
-    from rotorjax.sweep_cli import read_sweep_file
+    from rotorjax.cli.sweep import read_sweep_file
 
     file = tmp_path / "sweep.toml"
     file.write_text('grid = false\n[parameters]\n"bearings[0].inner.clearance" = [1e-5, 2e-5]\n'

@@ -520,6 +520,6 @@ def listen(
     say(f"wrote {out}: {clip.channel} {clip.quantity}, {clip.duration_s:.2f} s at "
         f"{clip.rate} Hz (full scale {clip.scale:.3g} {clip.unit})")
 # Registered last: the sweep command's module uses the helpers above.
-from rotorjax.sweep_cli import sweep_command  # noqa: E402
+from rotorjax.cli.sweep import sweep_command  # noqa: E402
 
 app.command("sweep")(sweep_command)
