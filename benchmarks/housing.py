@@ -5,7 +5,7 @@
    shell forces (weight, a 1x line and a Sub 2 whirl over a 0 -> 3500 Hz run-up) for
    10 s at 20 samples per revolution of the top speed (70 kHz, 700k samples) with the
    exact modal recursion (``rj.housing_response``). Compile time and run time.
-2. ``sparse reduction``: a scikit-fem tube of about 50k DOF (``rj.solid_housing_model``)
+2. ``sparse reduction``: a scikit-fem tube of about 50k DOF (``rotorjax.io.solid_housing.solid_housing_model``)
    written to ``.npz``, read back and reduced once (``rj.housing_from_fe``: validation
    with two sparse LDL^T-type factorisations, the saddle-point factorisation, ARPACK
    shift-invert for the fixed-interface modes below the cut-off).
@@ -28,6 +28,7 @@ import numpy as np
 
 import rotorjax as rj
 from rotorjax.dynamics.solve import SolverSettings, solve_window
+from rotorjax.io.solid_housing import solid_housing_model
 from rotorjax.presets import passenger_car
 
 TOP_SPEED_HZ, DURATION_S, SAMPLES_PER_REV = 3500.0, 10.0, 20
@@ -73,7 +74,7 @@ def decoupled_response():
 
 def sparse_reduction():
     start = time.perf_counter()
-    model = rj.solid_housing_model(*FE_LAYERS)
+    model = solid_housing_model(*FE_LAYERS)
     build_s = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "housing.npz"

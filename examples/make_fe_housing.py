@@ -22,6 +22,7 @@ import numpy as np
 import scipy.sparse.linalg
 
 import rotorjax as rj
+from rotorjax.io.solid_housing import solid_housing_model
 
 SHELLS = {"compressor": "bore_compressor", "turbine": "bore_turbine"}
 PROBES = {"compressor": "probe_compressor", "turbine": "probe_turbine"}
@@ -45,7 +46,7 @@ def main():
     args = parser.parse_args()
 
     start = time.perf_counter()
-    model = rj.solid_housing_model(*args.layers)
+    model = solid_housing_model(*args.layers)
     print(f"scikit-fem model: {model.n_dof} DOF, {len(model.nodes)} nodes "
           f"({time.perf_counter() - start:.1f} s)")
 
