@@ -126,8 +126,7 @@ def test_objective_gradient_matches_central_differences_and_vmap(objective):
         assert float(gradient[k]) == pytest.approx(float(fd), rel=1e-5)
     assert float(gradient[0]) > 0.0  # a wider outlet duct raises Mode-in I, deeper in the band
     assert float(loss) == pytest.approx(float(terms.clearance + terms.regularisation))
-    # vmap of the objective (vmap of its gradient deadlocks XLA:CPU in jax 0.10.2, see
-    # the design module's docstring)
+    # vmap of the objective (vmap of its gradient: tests/test_batched_design_gradients.py)
     batch = jnp.stack([x, -x])
     mapped = jax.jit(jax.vmap(lambda y: objective(y)[0]))(batch)
     for b in range(2):

@@ -33,12 +33,10 @@ Cheaper is not always better: a mode sent below Sub 2 may land in the band of Su
 whirl the mode must avoid (:func:`excitation_band` of ``("sub2", "sub3")``), or the
 ``sides`` be given.
 
-Transforms: the loss and the objective work under ``jit``, ``grad`` and ``vmap``; the
-composition ``vmap(grad(objective))`` deadlocks XLA:CPU in jax 0.10.2 (the batched
-backward pass of the Cholesky-reduced eigenproblem of
-:func:`rotorjax.model.housing.undamped_modes` at the housing's size; a plain
-``vmap`` of the objective and a ``grad`` of it are fine), so batch designs by
-``vmap`` of the value, or loop over ``value_and_grad``.
+Transforms: the loss and the objective work under ``jit``, ``grad``, ``vmap`` and
+``vmap(grad(...))`` (a batch of design gradients in one compiled call: the eigenproblem's
+derivative, :func:`rotorjax.reduction.eigen.generalized_eigh`, is free of the batched
+triangular solves that deadlock XLA:CPU in jax 0.10.2, docs/gradients.md).
 """
 
 import dataclasses

@@ -19,7 +19,7 @@ mode: ``C = M Phi diag(2 zeta w_k) Phi^T M`` with the mass-normalised undamped
 modes ``Phi`` (Chopra, *Dynamics of Structures*, 4th ed., 2012, Sec. 11.5, eq.
 11.5.3). Default ``zeta = 0.02`` (2 %, a usual value for bolted cast housings).
 The reduced housing applies the same rule to its own modes, so its modal form is
-exactly diagonal. The matrix is formed with the gap-safe ``eigh`` of
+exactly diagonal. The matrix is formed with the gap-safe ``generalized_eigh`` of
 :mod:`rotorjax.reduction.eigen`; it does not depend on the basis chosen inside a
 repeated eigenvalue, so its derivatives are finite there.
 """
@@ -28,27 +28,14 @@ import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
 import scipy.linalg
-from jax.scipy.linalg import solve_triangular
 from jaxtyping import Array, Float
 
 from rotorjax.model.validation import is_concrete, require_nonnegative
 from rotorjax.reduction.craig_bampton import craig_bampton
-from rotorjax.reduction.eigen import eigh
+from rotorjax.reduction.modal import undamped_modes as undamped_modes
 
 BEARINGS = ("compressor", "turbine")
 DEFAULT_DAMPING_RATIO = 0.02
-
-
-def undamped_modes(M, K):
-    """``(omega, Phi)``: ``K phi = omega^2 M phi``, ascending, ``Phi^T M Phi = I``.
-
-    Cholesky reduction ``M = L L^T`` to a standard symmetric problem, solved by the
-    gap-safe ``rotorjax.reduction.eigen.eigh`` (finite derivatives at repeated roots).
-    """
-    L = jnp.linalg.cholesky(M)
-    A = solve_triangular(L, solve_triangular(L, K, lower=True).T, lower=True)
-    omega2, U = eigh(0.5 * (A + A.T))
-    return jnp.sqrt(jnp.abs(omega2)), solve_triangular(L.T, U, lower=False)
 
 
 def modal_damping_matrix(M, K, damping_ratio):

@@ -14,9 +14,8 @@ rest (``G``, ``K_acc`` and ``C`` are projected, not used to choose the basis).
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
-from jax.scipy.linalg import solve_triangular
 
-from rotorjax.reduction.eigen import canonical_eigenbasis, eigh
+from rotorjax.reduction.eigen import canonical_eigenbasis, generalized_eigh
 from rotorjax.reduction.modal import campbell
 from rotorjax.reduction.reduced_model import ReducedModel
 
@@ -43,15 +42,12 @@ def _resolve_dofs(interface_dofs, dof_names) -> tuple[int, ...]:
 def fixed_interface_modes(M_ii, K_ii, n_modes):
     """Lowest ``n_modes`` eigenpairs of ``K_ii phi = omega^2 M_ii phi``, unit modal mass.
 
-    Reduced to a standard symmetric problem with the Cholesky factor ``M_ii = L L^T``.
+    Solved by :func:`rotorjax.reduction.eigen.generalized_eigh` (Cholesky reduction).
     The basis is canonical (:func:`rotorjax.reduction.eigen.canonical_eigenbasis`):
     degenerate pairs (x-z / y-z bending) come out as the same vectors in every build,
     eager, jit, vmap or grad, so a reduced state means one motion.
     """
-    L = jnp.linalg.cholesky(M_ii)
-    A = solve_triangular(L, solve_triangular(L, K_ii, lower=True).T, lower=True)
-    omega2, U = eigh(0.5 * (A + A.T))
-    phi = solve_triangular(L.T, U, lower=False)
+    omega2, phi = generalized_eigh(M_ii, K_ii)
     phi = canonical_eigenbasis(omega2, phi)
     return omega2[:n_modes], phi[:, :n_modes]
 

@@ -18,6 +18,7 @@ degeneracy, e.g. an isotropic change of an isotropic rotor).
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.scipy.linalg import solve_triangular
 
 DEGENERACY_RTOL = 1e-8
 
@@ -55,6 +56,52 @@ def _eigh_jvp(primals, tangents):
     w, v = jnp.linalg.eigh(a)
     p = v.T @ (0.5 * (da + da.T)) @ v
     return (w, v), (jnp.diagonal(p), v @ (_inverse_gaps(w) * p))
+
+
+def _cholesky_eigh(M, K):
+    """Primal of :func:`generalized_eigh`: ``M = L L^T``, ``eigh(L^-1 K L^-T)``, ``L^-T U``."""
+    L = jnp.linalg.cholesky(M)
+    A = solve_triangular(L, solve_triangular(L, K, lower=True).T, lower=True)
+    omega2, U = jnp.linalg.eigh(0.5 * (A + A.T))
+    return omega2, solve_triangular(L.T, U, lower=False)
+
+
+@jax.custom_jvp
+def generalized_eigh(M, K):
+    """``(omega2, Phi)`` of ``K phi = omega2 M phi``: ascending, ``Phi^T M Phi = I``.
+
+    ``M`` symmetric positive definite, ``K`` symmetric. Solved by the Cholesky reduction
+    to a standard symmetric problem (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+    2013, Sec. 8.7.2). The derivative is written for the generalised problem itself
+    (Nelson, "Simplified calculation of eigenvector derivatives", AIAA J. 14 (1976),
+    1201-1205, in the modal form of Fox & Kapoor, AIAA J. 6 (1968), 2426-2429): with
+    ``P_K = Phi^T dK Phi`` and ``P_M = Phi^T dM Phi``,
+
+        d omega2_i = (P_K - omega2_i P_M)_ii,     dPhi = Phi C,
+        C_ij = (P_K - omega2_j P_M)_ij / (omega2_j - omega2_i)   (i != j),
+        C_ii = -(P_M)_ii / 2                      (keeps Phi^T M Phi = I).
+
+    Inside a (near-)repeated eigenvalue (gap below ``DEGENERACY_RTOL``, as in
+    :func:`eigh`) ``C_ij = -(P_M)_ij / 2``: the basis of the eigenspace moves with the
+    mass metric only, which is exact for every quantity that does not depend on the
+    basis chosen inside it. The tangent is matrix products with ``Phi`` only, so
+    ``vmap(grad(...))`` runs no batched triangular solve in its backward pass (two of
+    those at once deadlock XLA:CPU in jax 0.10.2, docs/gradients.md).
+    """
+    return _cholesky_eigh(M, K)
+
+
+@generalized_eigh.defjvp
+def _generalized_eigh_jvp(primals, tangents):
+    (M, K), (dM, dK) = primals, tangents
+    omega2, phi = _cholesky_eigh(M, K)
+    p_k = phi.T @ (0.5 * (dK + dK.T)) @ phi
+    p_m = phi.T @ (0.5 * (dM + dM.T)) @ phi
+    d_omega2 = jnp.diagonal(p_k) - omega2 * jnp.diagonal(p_m)
+    gaps = _inverse_gaps(omega2)
+    coupled = gaps != 0.0  # off-diagonal pairs with distinct eigenvalues
+    c = jnp.where(coupled, gaps * (p_k - p_m * omega2[None, :]), -0.5 * p_m)
+    return (omega2, phi), (d_omega2, phi @ c)
 
 
 # -- a basis that does not depend on how the eigensolver was compiled ------------------

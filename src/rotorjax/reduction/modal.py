@@ -26,7 +26,7 @@ import numpy as np
 from jaxtyping import Array, Complex, Float, Int
 
 from rotorjax.model.linear_bearing import support_matrices
-from rotorjax.reduction.eigen import eig
+from rotorjax.reduction.eigen import eig, generalized_eigh
 from rotorjax.reduction.reduced_model import ReducedModel
 
 FORWARD, BACKWARD = 1, -1
@@ -90,6 +90,17 @@ def _orbit_pairs(names):
     pairs = [(k, index["y" + name[1:]]) for name, k in index.items()
              if name.startswith("x") and "y" + name[1:] in index]
     return np.asarray(pairs, dtype=int).reshape(-1, 2)
+
+
+def undamped_modes(M, K):
+    """``(omega, Phi)``: ``K phi = omega^2 M phi``, ascending, ``Phi^T M Phi = I``.
+
+    The undamped modes of a non-rotating structure (a housing), by
+    :func:`rotorjax.reduction.eigen.generalized_eigh` (Cholesky reduction; finite
+    derivatives at repeated roots; ``vmap(grad(...))`` returns on XLA:CPU).
+    """
+    omega2, phi = generalized_eigh(M, K)
+    return jnp.sqrt(jnp.abs(omega2)), phi
 
 
 def supported_matrices(structure, supports=()):
