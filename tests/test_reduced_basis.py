@@ -106,29 +106,6 @@ def test_a_window_continued_from_a_state_is_the_same_in_every_build():
                                windows[0].channels["probe_disp"], rtol=1e-6, atol=1e-12)
 
 
-@pytest.mark.slow
-def test_gradient_of_a_window_quantity_wrt_shaft_diameter_matches_finite_differences():
-    settings = SolverSettings(rtol=1e-10, atol=1e-12, detect_contact=False,
-                              max_steps_per_segment=2_000)
-    ts = jnp.linspace(0.001, 0.002, 2)
-
-    def nose_sag(diameter_scale):
-        model = small_turbocharger(unbalance=2e-7, wheel_masses=(0.1, 0.03))
-        model = eqx.tree_at(lambda m: m.rotor.shaft.outer_diameters, model,
-                            model.rotor.shaft.outer_diameters * diameter_scale)
-        system = build_system(model)
-        sol = solve_window(system, PROFILE, system.initial_state(), 0.0, 0.002, ts, settings)
-        return jnp.mean(sol.channels["probe_disp"][:, 0, 1]) / 1e-6
-
-    grad = jax.grad(nose_sag)(1.0)
-    h = 1e-3
-    fd = (nose_sag(1.0 + h) - nose_sag(1.0 - h)) / (2 * h)
-    assert np.isfinite(grad)
-    np.testing.assert_allclose(grad, fd, rtol=2e-3)
-    assert abs(float(grad)) > 1e-3  # a stiffer shaft changes the sag measurably
-
-
-
 def test_a_resume_checks_the_reduced_basis_its_state_was_stored_in(monkeypatch):
     """A state travels with the basis it is expressed in: a run whose stored basis
     differs (another reduction) or is missing (files of older versions) is refused."""

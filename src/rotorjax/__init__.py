@@ -121,3 +121,7 @@ from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E
 from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
 from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
 from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
+
+# --- gradients through the dynamics (issue 12) ---
+from rotorjax.analysis.window_quantity import window_quantity as window_quantity  # noqa: E402
+from rotorjax.reduction.eigen import generalized_eigh as generalized_eigh  # noqa: E402

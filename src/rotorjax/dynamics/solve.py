@@ -109,17 +109,22 @@ class WindowSolution(eqx.Module):
     num_rejected_steps: jnp.ndarray
 
 
-def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | None = None):
+def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | None = None,
+                 adjoint: dfx.AbstractAdjoint | None = None):
     """Integrate the run-up ODE of ``system`` from (t0, y0) to t1, sampling at ``ts``.
 
     Compiled once per system structure, settings and number of samples: the times are
     passed as arrays, so consecutive segments reuse the compiled solve. Never raises
     on solver failure: ``result`` says what happened (successful, event = film
-    contact, max steps, dt below dtmin, ...).
+    contact, max steps, dt below dtmin, ...). ``adjoint``: how diffrax differentiates
+    the solve (default ``diffrax.RecursiveCheckpointAdjoint()``, reverse mode;
+    ``diffrax.ForwardMode()`` for ``jax.jvp``/``jax.jacfwd``; docs/gradients.md).
     """
     settings = SolverSettings() if settings is None else settings
+    adjoint = dfx.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
     times = (jnp.asarray(t, dtype=float) for t in (t0, t1, ts))
-    return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings)
+    return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings,
+                         adjoint)
 
 
 def _channels_at(system, profile, times, states, y_fill):
@@ -138,7 +143,7 @@ def _channels_at(system, profile, times, states, y_fill):
 
 
 @eqx.filter_jit
-def _solve_window(system, profile, y0, t0, t1, ts, settings):
+def _solve_window(system, profile, y0, t0, t1, ts, settings, adjoint):
     controller = dfx.PIDController(
         rtol=settings.rtol, atol=settings.atol, dtmin=settings.dtmin, pcoeff=0.3, icoeff=0.4
     )
@@ -150,7 +155,7 @@ def _solve_window(system, profile, y0, t0, t1, ts, settings):
     sol = dfx.diffeqsolve(
         _term(settings, system), settings.make_solver(), t0, t1, None, y0,
         args=(system, profile), saveat=saveat, stepsize_controller=controller,
-        max_steps=settings.max_steps_per_segment, event=event, throw=False,
+        max_steps=settings.max_steps_per_segment, event=event, throw=False, adjoint=adjoint,
     )
     states, y_end = sol.ys[0], sol.ys[1]
     channels = _channels_at(system, profile, sol.ts[0], states, y0)
