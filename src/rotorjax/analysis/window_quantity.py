@@ -44,6 +44,12 @@ agrees with central differences to ~1e-4 relative on a short window (the control
 step choices change with the parameters; their effect scales with the tolerance); no
 contact event (a stopped window is not differentiable; an early stop gives inf)."""
 
+FIRST_STEP_REVOLUTIONS = 1e-3
+"""The first step tried, in revolutions (3.3 us at 300 Hz). diffrax's own estimate
+from a state at rest can be the whole window; that step is rejected, but its stages
+pass through non-finite film states, and reverse mode multiplies their (discarded)
+partial derivatives by zero: NaN. A small first step keeps every stage finite."""
+
 ADJOINTS = {"reverse": dfx.RecursiveCheckpointAdjoint, "forward": dfx.ForwardMode}
 """``adjoint`` names: reverse mode for ``jax.grad``, forward mode for ``jax.jvp``."""
 
@@ -121,5 +127,7 @@ def window_quantity(model, quantity="rms_inner_eccentricity", *, speed_hz, t_end
     dt = (t_end - t_start) / n_samples
     ts = t_start + dt * jnp.arange(1, n_samples + 1)
     profile = ConstantSpeed(speed_hz, duration=t_end)
-    window = solve_window(system, profile, y0, 0.0, t_end, ts, settings, adjoint=adjoint)
+    dt0 = FIRST_STEP_REVOLUTIONS / speed_hz
+    window = solve_window(system, profile, y0, 0.0, t_end, ts, settings, adjoint=adjoint,
+                          dt0=dt0)
     return reduce(window.channels)

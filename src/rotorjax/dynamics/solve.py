@@ -110,7 +110,7 @@ class WindowSolution(eqx.Module):
 
 
 def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | None = None,
-                 adjoint: dfx.AbstractAdjoint | None = None):
+                 adjoint: dfx.AbstractAdjoint | None = None, dt0=None):
     """Integrate the run-up ODE of ``system`` from (t0, y0) to t1, sampling at ``ts``.
 
     Compiled once per system structure, settings and number of samples: the times are
@@ -119,12 +119,14 @@ def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | Non
     contact, max steps, dt below dtmin, ...). ``adjoint``: how diffrax differentiates
     the solve (default ``diffrax.RecursiveCheckpointAdjoint()``, reverse mode;
     ``diffrax.ForwardMode()`` for ``jax.jvp``/``jax.jacfwd``; docs/gradients.md).
+    ``dt0``: the first step size tried [s] (default: diffrax's estimate from ``y0``).
     """
     settings = SolverSettings() if settings is None else settings
     adjoint = dfx.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
     times = (jnp.asarray(t, dtype=float) for t in (t0, t1, ts))
+    dt0 = None if dt0 is None else jnp.asarray(dt0, dtype=float)
     return _solve_window(system, profile, jnp.asarray(y0, dtype=float), *times, settings,
-                         adjoint)
+                         adjoint, dt0)
 
 
 def _channels_at(system, profile, times, states, y_fill):
@@ -143,7 +145,7 @@ def _channels_at(system, profile, times, states, y_fill):
 
 
 @eqx.filter_jit
-def _solve_window(system, profile, y0, t0, t1, ts, settings, adjoint):
+def _solve_window(system, profile, y0, t0, t1, ts, settings, adjoint, dt0):
     controller = dfx.PIDController(
         rtol=settings.rtol, atol=settings.atol, dtmin=settings.dtmin, pcoeff=0.3, icoeff=0.4
     )
@@ -153,7 +155,7 @@ def _solve_window(system, profile, y0, t0, t1, ts, settings, adjoint):
     saveat = dfx.SaveAt(subs=[dfx.SubSaveAt(ts=ts), dfx.SubSaveAt(t1=True)])
     event = dfx.Event(_contact) if settings.detect_contact else None
     sol = dfx.diffeqsolve(
-        _term(settings, system), settings.make_solver(), t0, t1, None, y0,
+        _term(settings, system), settings.make_solver(), t0, t1, dt0, y0,
         args=(system, profile), saveat=saveat, stepsize_controller=controller,
         max_steps=settings.max_steps_per_segment, event=event, throw=False, adjoint=adjoint,
     )
