@@ -1,0 +1,122 @@
+"""What does a gradient through the run-up dynamics cost, relative to one solve?
+
+A window quantity of the passenger-car preset (``rj.window_quantity``: by default the
+orbit amplitude of the compressor nose over the second half of a window from rest at
+a constant speed) as a function of seven log scale factors (inner-film viscosity,
+clearance and length, ring mass and inertia, shaft diameter, unbalance; every bearing
+and unbalance together). Timed, each compiled once and then run ``--repeat`` times
+(medians; the first run of each is the compile and is reported apart):
+
+- ``value``: one solve (``jax.jit`` of the quantity);
+- ``reverse``: ``jax.grad`` (diffrax ``RecursiveCheckpointAdjoint``), all seven
+  derivatives in one pass;
+- ``forward x1``: ``jax.jvp`` in one direction (diffrax ``ForwardMode``);
+- ``forward x7``: ``jax.jacfwd`` (seven directions in one batched pass).
+
+Ratios are to ``value``; the issue's goals are reverse <= 3x and forward <= 1.5x per
+parameter. The machine may be shared: quote the medians with the machine's load.
+It also checks the derivatives against central differences (step ``1e-4``).
+
+Run: ``python benchmarks/gradients.py`` (``--help`` for the window and speed).
+"""
+
+import argparse
+import os
+import time
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import rotorjax as rj
+from rotorjax.presets import passenger_car
+
+PARAMETERS = {
+    "inner viscosity": lambda m: [b.inner.viscosity for b in m.bearings],
+    "inner clearance": lambda m: [b.inner.clearance for b in m.bearings],
+    "inner length": lambda m: [b.inner.length for b in m.bearings],
+    "ring mass": lambda m: [b.ring_mass for b in m.bearings],
+    "ring inertia": lambda m: [b.ring_inertia for b in m.bearings],
+    "shaft diameter": lambda m: m.rotor.shaft.outer_diameters,
+    "unbalance": lambda m: [u.mass_radius for u in m.rotor.unbalances],
+}
+
+
+def scaled(model, log_scale):
+    for k, get in enumerate(PARAMETERS.values()):
+        old = get(model)
+        factor = jnp.exp(log_scale[k])
+        new = [v * factor for v in old] if isinstance(old, list) else old * factor
+        model = eqx.tree_at(get, model, new)
+    return model
+
+
+def timed(fn, x, repeat):
+    start = time.perf_counter()
+    jax.block_until_ready(fn(x))
+    compile_s = time.perf_counter() - start
+    runs = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        out = jax.block_until_ready(fn(x))
+        runs.append(time.perf_counter() - start)
+    return out, compile_s, float(np.median(runs)), runs
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speed", type=float, default=1000.0, help="rotor speed [Hz]")
+    parser.add_argument("--t-end", type=float, default=0.02, help="window end [s]")
+    parser.add_argument("--samples", type=int, default=50)
+    parser.add_argument("--quantity", default="orbit_amplitude")
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+
+    model = passenger_car()
+
+    def quantity(x, adjoint="reverse"):
+        value = rj.window_quantity(scaled(model, x), args.quantity, speed_hz=args.speed,
+                                   t_start=0.5 * args.t_end, t_end=args.t_end,
+                                   n_samples=args.samples, adjoint=adjoint)
+        return value / 1e-6 if args.quantity == "orbit_amplitude" else value
+
+    def forward(x):
+        return quantity(x, "forward")
+
+    n = len(PARAMETERS)
+    x0 = jnp.zeros(n)
+    direction = jnp.eye(n)[0]
+    programs = {
+        "value": jax.jit(quantity),
+        "reverse": jax.jit(jax.grad(quantity)),
+        "forward x1": jax.jit(lambda x: jax.jvp(forward, (x,), (direction,))[1]),
+        f"forward x{n}": jax.jit(jax.jacfwd(forward)),
+    }
+    print(f"passenger-car preset, {args.quantity} over ({0.5 * args.t_end}, {args.t_end}] s "
+          f"at {args.speed} Hz, {args.samples} samples; load average {os.getloadavg()}")
+    results = {}
+    for name, fn in programs.items():
+        out, compile_s, median_s, runs = timed(fn, x0, args.repeat)
+        results[name] = (out, median_s)
+        print(f"{name:>12}: compile {compile_s:7.1f} s   run median {median_s:8.3f} s   "
+              f"runs {[round(r, 3) for r in runs]}", flush=True)
+    base = results["value"][1]
+    print(f"reverse / value      {results['reverse'][1] / base:6.2f}  (goal <= 3)")
+    print(f"forward x1 / value   {results['forward x1'][1] / base:6.2f}  (goal <= 1.5)")
+    print(f"forward x{n} / value   {results[f'forward x{n}'][1] / base:6.2f}  "
+          f"({results[f'forward x{n}'][1] / base / n:.2f} per parameter)")
+
+    step = 1e-4
+    value = programs["value"]
+    central = np.array([(value(x0.at[k].add(step)) - value(x0.at[k].add(-step))) / (2 * step)
+                        for k in range(n)])
+    print(f"value {float(results['value'][0]):.6g}")
+    for k, name in enumerate(PARAMETERS):
+        print(f"  d/dlog {name:<16} reverse {float(results['reverse'][0][k]):+.6e}  "
+              f"forward {float(results[f'forward x{n}'][0][k]):+.6e}  "
+              f"central {central[k]:+.6e}")
+
+
+if __name__ == "__main__":
+    main()
