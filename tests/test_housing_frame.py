@@ -8,7 +8,8 @@ import pytest
 
 import rotorjax as rj
 from rotorjax.analysis.housing_tuning import TUNED_PARAMETERS, nodal_points, tune_housing_frame
-from rotorjax.model.housing import label_housing_modes, undamped_modes
+from rotorjax.linalg.eigen import undamped_modes
+from rotorjax.model.housing import label_housing_modes
 from rotorjax.model.housing_frame import (
     HousingFrameParams,
     build_housing_frame,

@@ -149,3 +149,6 @@ from rotorjax.io.audio import listen as listen  # noqa: E402
 from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
 from rotorjax.io.ross_import import RossImportError as RossImportError  # noqa: E402
 from rotorjax.io.ross_import import from_ross as from_ross  # noqa: E402
+# --- gradients through the dynamics (issue 12) ---
+from rotorjax.analysis.window_quantity import window_quantity as window_quantity  # noqa: E402
+from rotorjax.linalg.eigen import generalized_eigh as generalized_eigh  # noqa: E402

@@ -14,7 +14,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rotorjax.model.housing import label_mode_shapes, most_similar_modes, undamped_modes
+from rotorjax.linalg.eigen import undamped_modes
+from rotorjax.model.housing import label_mode_shapes, most_similar_modes
 from rotorjax.model.housing_frame import AXIS_NODES, HousingFrameParams, build_housing_frame
 
 TARGET_MODES = ("Mode-in I", "Mode-in II", "Mode-out I")

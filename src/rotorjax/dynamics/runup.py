@@ -321,7 +321,7 @@ def _continue_from(stored, meta, where) -> Checkpoint | None:
 
 STATE_BASIS_RTOL = 1e-6
 """Two builds of one model give the same reduced basis to ~1e-10 (canonical basis,
-rotorjax.reduction.eigen); a stored state continues only where the bases agree to this."""
+rotorjax.linalg.eigen); a stored state continues only where the bases agree to this."""
 
 
 def _check_state_basis(theirs, mine, where):

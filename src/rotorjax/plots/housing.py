@@ -7,7 +7,8 @@ saves to ``path`` when one is given and returns the Figure.
 import numpy as np
 
 from rotorjax.analysis.waterfall import default_window_s, signal_waterfall
-from rotorjax.model.housing import label_mode_shapes, real_mode_shapes, undamped_modes
+from rotorjax.linalg.eigen import undamped_modes
+from rotorjax.model.housing import label_mode_shapes, real_mode_shapes
 from rotorjax.model.validation import sample_step
 from rotorjax.plots.runup import DEFAULT_MAX_POINTS, envelope_decimate
 

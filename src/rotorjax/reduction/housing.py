@@ -13,7 +13,8 @@ import numpy as np
 import scipy.linalg
 from jaxtyping import Array, Float
 
-from rotorjax.model.housing import modal_damping_matrix, undamped_modes
+from rotorjax.linalg.eigen import undamped_modes
+from rotorjax.model.housing import modal_damping_matrix
 from rotorjax.model.validation import is_concrete
 from rotorjax.reduction.craig_bampton import craig_bampton
 

@@ -25,8 +25,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Complex, Float, Int
 
+from rotorjax.linalg.eigen import eig
 from rotorjax.model.linear_bearing import support_matrices
-from rotorjax.reduction.eigen import eig
 from rotorjax.reduction.reduced_model import ReducedModel
 
 FORWARD, BACKWARD = 1, -1

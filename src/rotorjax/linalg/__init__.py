@@ -1,0 +1,1 @@
+"""Numerics below every layer: eigen-decompositions with finite derivatives."""
