@@ -121,3 +121,20 @@ from rotorjax.analysis.design import line_amplitude as line_amplitude  # noqa: E
 from rotorjax.analysis.design import nearest_sides as nearest_sides  # noqa: E402
 from rotorjax.analysis.design import optimise_housing as optimise_housing  # noqa: E402
 from rotorjax.analysis.design import sub2_band as sub2_band  # noqa: E402
+
+# --- whirl-branch predictor: linear stability map, Hopf points, harmonic balance (issue 13) ---
+from rotorjax.analysis.stability_map import HopfPoint as HopfPoint  # noqa: E402
+from rotorjax.analysis.stability_map import LinearStability as LinearStability  # noqa: E402
+from rotorjax.analysis.stability_map import StabilityMap as StabilityMap  # noqa: E402
+from rotorjax.analysis.stability_map import hopf_speed as hopf_speed  # noqa: E402
+from rotorjax.analysis.stability_map import linear_stability as linear_stability  # noqa: E402
+from rotorjax.analysis.stability_map import stability_map as stability_map  # noqa: E402
+from rotorjax.analysis.system_equilibrium import (  # noqa: E402
+    SystemEquilibrium as SystemEquilibrium,
+)
+from rotorjax.analysis.system_equilibrium import system_equilibrium as system_equilibrium  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlBranch as WhirlBranch  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlBranches as WhirlBranches  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlOrbit as WhirlOrbit  # noqa: E402
+from rotorjax.analysis.whirl_branches import whirl_branches as whirl_branches  # noqa: E402
+from rotorjax.analysis.whirl_branches import whirl_orbit as whirl_orbit  # noqa: E402

@@ -149,10 +149,18 @@ def whirl_orbit(system: RunUpSystem, speed_hz, y_guess, phase_index: int, *,
     n = system.layout.size
     W = _TWO_PI * jnp.asarray(speed_hz, dtype=float) / OMEGA_REF
 
-    def residual(u, args):
+    def full(u):
         return _residual(system, jnp.concatenate([u, W[None]]), phase_index)
 
-    u = optx.root_find(residual, optx.Newton(rtol=rtol, atol=atol), y_guess[:3 * n + 1],
+    # rows over their largest Jacobian entry at the start (Newton's steps are unchanged)
+    u0 = jnp.asarray(y_guess, dtype=float)[:3 * n + 1]
+    row_scale = jax.lax.stop_gradient(jnp.max(jnp.abs(jax.jacfwd(full)(u0)), axis=1))
+    row_scale = jnp.where(row_scale > 0, row_scale, 1.0)
+
+    def residual(u, args):
+        return full(u) / row_scale
+
+    u = optx.root_find(residual, optx.Newton(rtol=rtol, atol=atol), u0,
                        max_steps=max_steps).value
     return describe(system, jnp.concatenate([u, W[None]]), phase_index)
 
