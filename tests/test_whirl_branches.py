@@ -53,6 +53,7 @@ def test_branch_starts_at_the_hopf_point(branches):
     assert np.all(np.diff(amplitude[:10]) > 0)
 
 
+@pytest.mark.slow
 def test_whirl_orbit_reproduces_the_branch_and_differentiates(branches):
     branch = branches.branches[0]
     k = int(np.argmin(np.abs(branch.inner_amplitude[:, 0] - 0.8)))  # away from the fold
