@@ -24,6 +24,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--n-speeds", type=int, default=96)
     p.add_argument("--runup", action="store_true", help="also time one full run-up")
+    p.add_argument("--no-branches", action="store_true", help="time the stability map only")
     p.add_argument("--runup-s", type=float, default=None, help="a measured run-up time [s]")
     p.add_argument("--json", default=None)
     args = p.parse_args(argv)
@@ -40,11 +41,11 @@ def main(argv=None):
         smap = rj.stability_map(system, speed_range_hz=(5.0, 3500.0), n_speeds=args.n_speeds)
         out[f"stability_map_{label}_s"] = time.perf_counter() - t
     out["hopf_points"] = [h.__dict__ for h in smap.hopf_points]
-    for label in ("first", "second"):
+    for label in () if args.no_branches else ("first", "second"):
         t = time.perf_counter()
         branches = rj.whirl_branches(system, n_speeds=args.n_speeds, step=0.1, max_points=250)
         out[f"whirl_branches_{label}_s"] = time.perf_counter() - t
-    out["branch_points"] = [len(b.speed_hz) for b in branches.branches]
+        out["branch_points"] = [len(b.speed_hz) for b in branches.branches]
     runup_s = args.runup_s
     if args.runup:
         t = time.perf_counter()
@@ -52,7 +53,8 @@ def main(argv=None):
         runup_s = out["runup_s"] = time.perf_counter() - t
     if runup_s:
         out["runup_over_map"] = runup_s / out["stability_map_second_s"]
-        out["runup_over_branches"] = runup_s / out["whirl_branches_second_s"]
+        if not args.no_branches:
+            out["runup_over_branches"] = runup_s / out["whirl_branches_second_s"]
     for key, value in out.items():
         if key not in ("hopf_points",):
             print(f"{key}: {value}")
