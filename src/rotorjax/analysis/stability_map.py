@@ -28,12 +28,12 @@ conical/outer, 0 otherwise.
 Springer 2010, Sec. 2.10 and 5.7): on a speed grid the oscillatory eigenvalues of
 neighbouring speeds are matched (an assignment on the complex distance, scipy's
 ``linear_sum_assignment``), a pair whose growth rate changes sign is bracketed, and
-the speed where ``sigma(Omega) = 0`` is found by Newton's method (optimistix) on
-``sigma / Omega``, the eigenvalue followed being the one nearest the bracket's
-linear interpolation. Newton's derivative goes through the eigenvalue (JAX's ``eig``
-derivative) and the equilibrium (implicit function theorem), so
-:func:`hopf_speed` is itself differentiable by the implicit function theorem
-(optimistix's implicit adjoint): ``dOmega_c/dp = -(dsigma/dp) / (dsigma/dOmega)``.
+:func:`stability_map` refines the speed where ``sigma(Omega) = 0`` by secant steps in
+its compiled batch, the eigenvalue followed being the one nearest the bracket's linear
+interpolation. :func:`hopf_speed` is the differentiable form: Newton's method
+(optimistix) on ``sigma / Omega``, whose derivative goes through the eigenvalue (JAX's
+``eig`` derivative) and the equilibrium (implicit function theorem), so that
+optimistix's implicit adjoint gives ``dOmega_c/dp = -(dsigma/dp) / (dsigma/dOmega)``.
 """
 
 import dataclasses
