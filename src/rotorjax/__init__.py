@@ -149,6 +149,24 @@ from rotorjax.io.audio import listen as listen  # noqa: E402
 from rotorjax.io.audio import write_wav as write_wav  # noqa: E402
 from rotorjax.io.ross_import import RossImportError as RossImportError  # noqa: E402
 from rotorjax.io.ross_import import from_ross as from_ross  # noqa: E402
-# --- gradients through the dynamics (issue 12) ---
+
+# --- Gradients through the dynamics and the eigenproblem ---
 from rotorjax.analysis.window_quantity import window_quantity as window_quantity  # noqa: E402
 from rotorjax.linalg.eigen import generalized_eigh as generalized_eigh  # noqa: E402
+
+# --- Stability map, Hopf points, whirl branches (harmonic balance) ---
+from rotorjax.analysis.stability_map import HopfPoint as HopfPoint  # noqa: E402
+from rotorjax.analysis.stability_map import LinearStability as LinearStability  # noqa: E402
+from rotorjax.analysis.stability_map import StabilityMap as StabilityMap  # noqa: E402
+from rotorjax.analysis.stability_map import hopf_speed as hopf_speed  # noqa: E402
+from rotorjax.analysis.stability_map import linear_stability as linear_stability  # noqa: E402
+from rotorjax.analysis.stability_map import stability_map as stability_map  # noqa: E402
+from rotorjax.analysis.system_equilibrium import (  # noqa: E402
+    SystemEquilibrium as SystemEquilibrium,
+)
+from rotorjax.analysis.system_equilibrium import system_equilibrium as system_equilibrium  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlBranch as WhirlBranch  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlBranches as WhirlBranches  # noqa: E402
+from rotorjax.analysis.whirl_branches import WhirlOrbit as WhirlOrbit  # noqa: E402
+from rotorjax.analysis.whirl_branches import whirl_branches as whirl_branches  # noqa: E402
+from rotorjax.analysis.whirl_branches import whirl_orbit as whirl_orbit  # noqa: E402
