@@ -130,7 +130,8 @@ def shell_waterfall(response, bearing="compressor", axis="x", window_s=None):
     window_s = float(default_window_s(time_s, speed_hz) if window_s is None else window_s)
     b = response.bearing_names.index(bearing)
     signal = np.asarray(response.shell_disp_normalised)[:, b, "xy".index(axis)]
-    return signal_waterfall(signal + 0j, speed_hz, dt, window_s, start_time_s=time_s[0])
+    return signal_waterfall(signal + 0j, speed_hz, dt, window_s, start_time_s=time_s[0],
+                            channel=f"{bearing} shell {axis}", unit="C_o")
 
 
 def _line_resonances(result, window_speed, tracks, modes_hz, floor, min_prominence,

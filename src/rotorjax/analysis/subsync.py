@@ -30,6 +30,7 @@ waterfalls it uses are).
 
 import equinox as eqx
 import numpy as np
+import scipy.ndimage
 
 from rotorjax.analysis.waterfall import (
     DEFAULT_OVERLAP,
@@ -150,9 +151,12 @@ class SubsyncResult(eqx.Module):
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) indices of the runs of True in a boolean array."""
-    edges = np.diff(np.concatenate(([0], np.asarray(mask, dtype=int), [0])))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
+    """(first, last) indices of the runs of True in a boolean array (its connected
+    components, ``scipy.ndimage.label``)."""
+    labels, count = scipy.ndimage.label(np.asarray(mask, dtype=bool))
+    if count == 0:
+        return []
+    return [(int(run.start), int(run.stop) - 1) for (run,) in scipy.ndimage.find_objects(labels)]
 
 
 def persistent(mask: np.ndarray, min_windows: int, max_gap_windows: int) -> np.ndarray:

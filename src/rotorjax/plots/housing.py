@@ -6,10 +6,9 @@ saves to ``path`` when one is given and returns the Figure.
 
 import numpy as np
 
-from rotorjax.analysis.waterfall import default_window_s, signal_waterfall
+from rotorjax.analysis.resonance import shell_waterfall
 from rotorjax.linalg.eigen import undamped_modes
 from rotorjax.model.housing import label_mode_shapes, real_mode_shapes
-from rotorjax.model.validation import sample_step
 from rotorjax.plots.runup import DEFAULT_MAX_POINTS, envelope_decimate
 
 N_MODES_SHOWN = 4
@@ -76,17 +75,6 @@ def plot_housing_modes(housing, modal_result=None, path=None, *, modes=None, sca
     return fig
 
 
-def _waterfall_of(response, bearing, axis, window_s):
-    time_s = np.asarray(response.time)
-    speed = np.asarray(response.speed_hz)
-    b = response.bearing_names.index(bearing)
-    signal = np.asarray(response.shell_disp_normalised)[:, b, "xy".index(axis)] + 0j
-    window_s = float(default_window_s(time_s, speed) if window_s is None else window_s)
-    return signal_waterfall(signal, speed, sample_step(time_s), window_s,
-                            start_time_s=time_s[0], channel=f"{bearing} shell {axis}",
-                            unit="C_o")
-
-
 def _time_panel(ax, response, values, labels, max_points, title):
     time_s = np.asarray(response.time)
     for k, label in enumerate(labels):
@@ -132,7 +120,7 @@ def plot_housing_response(response, path=None, *, kind="shells", window_s=None,
                         max_points, f"({chr(97 + b)}) {name}-side bearing shell")
             if response.speed_hz is None:
                 continue
-            result = _waterfall_of(response, name, "x", window_s)
+            result = shell_waterfall(response, name, "x", window_s)
             top = 1.2 * float(np.max(np.asarray(response.speed_hz)))
             ax = fig.add_subplot(2, n, n + b + 1)
             result.plot_top(ax, freq_range_hz=freq_range_hz or (0.0, top))
