@@ -5,7 +5,8 @@ orbit amplitude of the compressor nose over the second half of a window from res
 a constant speed) as a function of seven log scale factors (inner-film viscosity,
 clearance and length, ring mass and inertia, shaft diameter, unbalance; every bearing
 and unbalance together). Timed, each compiled once and then run ``--repeat`` times
-(medians; the first run of each is the compile and is reported apart):
+(in rounds, one run of each program per round; medians; the first run of each is the
+compile and is reported apart):
 
 - ``value``: one solve (``jax.jit`` of the quantity);
 - ``reverse``: ``jax.grad`` (diffrax ``RecursiveCheckpointAdjoint``), all seven
@@ -24,6 +25,7 @@ import argparse
 import os
 import time
 
+import diffrax as dfx
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -52,16 +54,20 @@ def scaled(model, log_scale):
     return model
 
 
-def timed(fn, x, repeat):
-    start = time.perf_counter()
-    jax.block_until_ready(fn(x))
-    compile_s = time.perf_counter() - start
-    runs = []
-    for _ in range(repeat):
+def compile_and_time(programs, x, repeat):
+    """Compile (first call) each program, then time them in rounds, one run of each per
+    round, so that a change of the machine's load affects them all alike."""
+    outputs, compile_s, runs = {}, {}, {name: [] for name in programs}
+    for name, fn in programs.items():
         start = time.perf_counter()
-        out = jax.block_until_ready(fn(x))
-        runs.append(time.perf_counter() - start)
-    return out, compile_s, float(np.median(runs)), runs
+        outputs[name] = jax.block_until_ready(fn(x))
+        compile_s[name] = time.perf_counter() - start
+    for _ in range(repeat):
+        for name, fn in programs.items():
+            start = time.perf_counter()
+            jax.block_until_ready(fn(x))
+            runs[name].append(time.perf_counter() - start)
+    return outputs, compile_s, runs
 
 
 def main():
@@ -71,6 +77,10 @@ def main():
     parser.add_argument("--samples", type=int, default=50)
     parser.add_argument("--quantity", default="orbit_amplitude")
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--checkpoints", type=int, default=None,
+                        help="also time reverse mode with this many checkpoints (diffrax "
+                             "RecursiveCheckpointAdjoint; default: its own, about "
+                             "sqrt(2 max_steps))")
     args = parser.parse_args()
 
     model = passenger_car()
@@ -93,17 +103,25 @@ def main():
         "forward x1": jax.jit(lambda x: jax.jvp(forward, (x,), (direction,))[1]),
         f"forward x{n}": jax.jit(jax.jacfwd(forward)),
     }
+    if args.checkpoints:
+        adjoint = dfx.RecursiveCheckpointAdjoint(checkpoints=args.checkpoints)
+        programs[f"reverse c{args.checkpoints}"] = jax.jit(jax.grad(
+            lambda x: quantity(x, adjoint)))
     print(f"passenger-car preset, {args.quantity} over ({0.5 * args.t_end}, {args.t_end}] s "
           f"at {args.speed} Hz, {args.samples} samples; load average {os.getloadavg()}")
+    outputs, compile_s, runs = compile_and_time(programs, x0, args.repeat)
     results = {}
-    for name, fn in programs.items():
-        out, compile_s, median_s, runs = timed(fn, x0, args.repeat)
-        results[name] = (out, median_s)
-        print(f"{name:>12}: compile {compile_s:7.1f} s   run median {median_s:8.3f} s   "
-              f"runs {[round(r, 3) for r in runs]}", flush=True)
+    for name in programs:
+        median_s = float(np.median(runs[name]))
+        results[name] = (outputs[name], median_s)
+        print(f"{name:>12}: compile {compile_s[name]:7.1f} s   run median {median_s:8.3f} s   "
+              f"runs {[round(r, 3) for r in runs[name]]}", flush=True)
     base = results["value"][1]
     print(f"reverse / value      {results['reverse'][1] / base:6.2f}  (goal <= 3)")
     print(f"forward x1 / value   {results['forward x1'][1] / base:6.2f}  (goal <= 1.5)")
+    for name in programs:
+        if name.startswith("reverse c"):
+            print(f"{name} / value  {results[name][1] / base:6.2f}")
     print(f"forward x{n} / value   {results[f'forward x{n}'][1] / base:6.2f}  "
           f"({results[f'forward x{n}'][1] / base / n:.2f} per parameter)")
 
