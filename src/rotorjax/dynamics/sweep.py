@@ -38,7 +38,7 @@ from rotorjax.dynamics.runup import (
     run_meta,
     sample_grid,
 )
-from rotorjax.dynamics.solve import SolverSettings, _solve_window
+from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
 from rotorjax.dynamics.system import build_system
 from rotorjax.model.parameter_paths import check_values, set_parameters
@@ -73,7 +73,7 @@ def take(tree, index):
 @eqx.filter_jit
 def _batched_segment(systems, profile, y0, t0, t1, ts, settings):
     def member(system, y):
-        return _solve_window(system, profile, y, t0, t1, ts, settings)
+        return solve_window(system, profile, y, t0, t1, ts, settings)
 
     return eqx.filter_vmap(member)(systems, y0)
 
