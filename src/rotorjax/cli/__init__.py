@@ -68,6 +68,25 @@ def fail(message: str, code: int = EXIT_BAD_INPUT):
     typer.echo(f"Error: {message}", err=True)
     raise typer.Exit(code)
 
+@contextlib.contextmanager
+def run_errors(resume: bool, continue_with: str):
+    """A run's errors as one line and their exit code (README, "Exit codes"): Ctrl-C
+    (130, where it stopped and ``continue_with``), a refused run or a locked output (2),
+    a failed write (1, free space then ``continue_with``)."""
+    from rotorjax.dynamics.recorder import RecorderError
+    from rotorjax.dynamics.runup import RunUpError, RunUpInterrupted
+    from rotorjax.io.lock import LockedError
+
+    try:
+        yield
+    except RunUpInterrupted as stop:
+        typer.echo(f"{stop.message}; continue with: {continue_with}", err=True)
+        raise typer.Exit(EXIT_INTERRUPTED) from None
+    except (RunUpError, LockedError) as error:
+        fail(f"--resume: {error}" if resume else str(error))
+    except RecorderError as error:
+        fail(f"{error}; free space, then continue with: {continue_with}", EXIT_WRITE_FAILED)
+
 
 def _check_preset(preset: str) -> None:
     if preset not in ROTOR_PRESETS:
@@ -227,9 +246,6 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     import equinox as eqx
 
     import rotorjax as rj
-    from rotorjax.dynamics.recorder import RecorderError
-    from rotorjax.dynamics.runup import RunUpInterrupted
-    from rotorjax.io.lock import LockedError
 
     try:
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
@@ -251,18 +267,10 @@ def _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end, so
     # that `--coupling decoupled --resume` reuses a finished rigid run in --out.
     solved = model if coupling == "coupled" else eqx.tree_at(
         lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
-    try:
+    with run_errors(resume, _resume_command(path.parent)):
         result = rj.run_up(solved, profile, settings=settings, t_end=t_end, progress=progress,
                            coupling="coupled" if coupling == "coupled" else "rigid",
                            out=None if resume else path, resume=path if resume else None)
-    except RunUpInterrupted as stop:
-        typer.echo(f"{stop.message}; continue with: {_resume_command(path.parent)}", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (rj.RunUpError, LockedError) as error:
-        fail(f"--resume: {error}" if resume else str(error))
-    except RecorderError as error:
-        fail(f"{error}; free space, then continue with: {_resume_command(path.parent)}",
-             EXIT_WRITE_FAILED)
     try:
         summary = _summary_and_figures(result, out, coupling, housing, model)
     except KeyboardInterrupt:

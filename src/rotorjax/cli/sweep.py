@@ -146,16 +146,7 @@ def sweep_command(
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
-    from rotorjax.cli import (
-        EXIT_INTERRUPTED,
-        EXIT_WRITE_FAILED,
-        _output_folder,
-        _positive_finite,
-        _turbocharger,
-    )
-    from rotorjax.dynamics.recorder import RecorderError
-    from rotorjax.dynamics.runup import RunUpInterrupted
-    from rotorjax.io.lock import LockedError
+    from rotorjax.cli import _output_folder, _positive_finite, _turbocharger, run_errors
     from rotorjax.io.sweeps import parameter_values
     from rotorjax.model.parameter_paths import check_values
     from rotorjax.plots.sweep import plot_sweep
@@ -195,18 +186,11 @@ def sweep_command(
             n_workers = max(1, len(client.scheduler_info()["workers"]))
             batch_size = -(-len(values) // n_workers)
         profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
-        result = rj.sweep(model, parameters, profile, t_end=t_end, grid=grid, settings=settings,
-                          out=out, resume=resume, progress=progress, batch_size=batch_size,
-                          client=client)
+        with run_errors(resume, "the same command and --resume"):
+            result = rj.sweep(model, parameters, profile, t_end=t_end, grid=grid,
+                              settings=settings, out=out, resume=resume, progress=progress,
+                              batch_size=batch_size, client=client)
         plot_sweep(result, out)
-    except RunUpInterrupted as stop:
-        typer.echo(f"{stop.message}; continue with the same command and --resume", err=True)
-        raise typer.Exit(EXIT_INTERRUPTED) from None
-    except (rj.RunUpError, LockedError) as error:
-        fail(f"--resume: {error}" if resume else str(error))
-    except RecorderError as error:
-        fail(f"{error}; free space, then continue with the same command and --resume",
-             EXIT_WRITE_FAILED)
     finally:
         if client is not None:
             client.close()
