@@ -68,3 +68,13 @@ def test_nothing_cites_notes_outside_the_repository():
     found = [f"{path.relative_to(ROOT)}: {word}" for path in files if path != this
              and path.is_file() for word in cited if word in path.read_text(errors="ignore")]
     assert not found, found
+
+
+def test_the_documented_channel_schema_is_the_code_s():
+    from rotorjax.dynamics.recorder import CHANNELS
+
+    text = (ROOT / "docs" / "results.md").read_text()
+    for name, channel in CHANNELS.items():
+        dims = ", ".join(("time", *channel.dims))
+        unit = "-" if channel.units == "1" else channel.units
+        assert f"| `{name}` | {dims} | {unit} |" in text, name

@@ -49,3 +49,14 @@ def test_sample_times_outside_the_window_are_refused(window):
     system, profile, ts = window
     with pytest.raises(ValueError, match="sample times must increase inside"):
         rj.solve_window(system, profile, system.initial_state(), 0.0, 5e-3, ts)
+
+
+def test_the_window_gives_every_channel_of_the_schema_with_its_dimensions(window):
+    from rotorjax.dynamics.recorder import CHANNELS
+
+    system, profile, ts = window
+    solution = rj.solve_window(system, profile, system.initial_state(), 0.0, 1e-2, ts)
+    assert set(solution.channels) == set(CHANNELS)
+    for name, channel in CHANNELS.items():
+        shape = np.shape(solution.channels[name])
+        assert shape[0] == ts.size and len(shape) == 1 + len(channel.dims), name

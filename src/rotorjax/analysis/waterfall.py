@@ -34,6 +34,7 @@ import numpy as np
 import xarray as xr
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from rotorjax.dynamics.recorder import CHANNELS
 from rotorjax.model.validation import sample_step
 
 DEFAULT_OVERLAP = 0.75
@@ -48,15 +49,8 @@ DERIVED_CHANNELS = {
     "outer": ("ring_disp", "shell_disp", "clearance_outer"),
 }
 """Film relative motions (docs/results.md): (member a - member b) / clearance."""
-UNITS = {
-    "probe_disp": "m",
-    "journal_disp": "m",
-    "ring_disp": "m",
-    "shell_disp": "m",
-    "shell_force": "N",
-    "inner": "C_i",
-    "outer": "C_o",
-}
+UNITS = {name: channel.units for name, channel in CHANNELS.items() if "axis" in channel.dims}
+UNITS |= {"inner": "C_i", "outer": "C_o"}
 
 
 def _check_static(name: str, value) -> float:

@@ -14,24 +14,42 @@ running or interrupted one is continued.
 """
 
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
-# Sampled channels and their dimensions after "time" (docs/results.md).
-CHANNEL_DIMS = {
-    "speed_hz": (),
-    "rotation_angle": (),
-    "probe_disp": ("probe", "axis"),
-    "journal_disp": ("bearing", "axis"),
-    "ring_disp": ("bearing", "axis"),
-    "shell_disp": ("bearing", "axis"),
-    "ring_speed_hz": ("bearing",),
-    "eccentricity_inner": ("bearing",),
-    "eccentricity_outer": ("bearing",),
-    "shell_force": ("bearing", "axis"),
-    "housing_probe_disp": ("housing_probe", "direction"),
+
+class Channel(NamedTuple):
+    """One sampled channel: its dimensions after ``time``, SI unit ("1": a ratio) and
+    long name."""
+
+    dims: tuple[str, ...]
+    units: str
+    long_name: str
+
+
+# The sampled channels of a run-up, in one place (docs/results.md): the recorder's
+# layout, the result file's datasets, the waterfall's units and the export's attributes
+# all come from this table.
+CHANNELS = {
+    "speed_hz": Channel((), "Hz", "rotor speed"),
+    "rotation_angle": Channel((), "rad", "rotor rotation angle"),
+    "probe_disp": Channel(("probe", "axis"), "m", "rotor probe displacement"),
+    "journal_disp": Channel(("bearing", "axis"), "m", "journal centre displacement"),
+    "ring_disp": Channel(("bearing", "axis"), "m", "floating ring centre displacement"),
+    "shell_disp": Channel(("bearing", "axis"), "m",
+                          "bearing shell displacement (zero for rigid shells)"),
+    "ring_speed_hz": Channel(("bearing",), "Hz", "floating ring spin speed"),
+    "eccentricity_inner": Channel(("bearing",), "1",
+                                  "inner film eccentricity |journal - ring| / C_i"),
+    "eccentricity_outer": Channel(("bearing",), "1",
+                                  "outer film eccentricity |ring - shell| / C_o"),
+    "shell_force": Channel(("bearing", "axis"), "N", "outer film force on the bearing shell"),
+    "housing_probe_disp": Channel(("housing_probe", "direction"), "m",
+                                  "housing measurement point displacement (coupled run)"),
 }
+CHANNEL_DIMS = {name: channel.dims for name, channel in CHANNELS.items()}
+"""Each channel's dimensions after ``time``."""
 DIRECTIONS = ("x", "y", "z")
 
 STOPPED = ("contact", "max_steps", "step_size_collapse", "non_finite", "solver_failure")

@@ -15,6 +15,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotorjax.dynamics.recorder import CHANNELS
+
 FORMATS = {"netcdf": ".nc", "zarr": ".zarr"}
 
 CHANNEL_ATTRS = {
@@ -26,17 +28,7 @@ CHANNEL_ATTRS = {
     "housing_point": ("", "housing measurement point"),
     "direction": ("", "housing direction"),
     "state": ("", "index of the scaled ODE state"),
-    "speed_hz": ("Hz", "rotor speed"),
-    "rotation_angle": ("rad", "rotor rotation angle"),
-    "probe_disp": ("m", "rotor probe displacement"),
-    "journal_disp": ("m", "journal centre displacement"),
-    "ring_disp": ("m", "floating ring centre displacement"),
-    "shell_disp": ("m", "bearing shell displacement (zero for rigid shells)"),
-    "ring_speed_hz": ("Hz", "floating ring spin speed"),
-    "eccentricity_inner": ("1", "inner film eccentricity |journal - ring| / C_i"),
-    "eccentricity_outer": ("1", "outer film eccentricity |ring - shell| / C_o"),
-    "shell_force": ("N", "outer film force on the bearing shell"),
-    "housing_probe_disp": ("m", "housing measurement point displacement (coupled run)"),
+    **{name: (channel.units, channel.long_name) for name, channel in CHANNELS.items()},
     "clearance_inner": ("m", "inner film radial clearance C_i"),
     "clearance_outer": ("m", "outer film radial clearance C_o"),
     "final_state": ("1", "scaled ODE state at the last sample"),
