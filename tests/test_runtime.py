@@ -52,6 +52,7 @@ def test_one_core_moves_every_thread_and_restores_the_affinity():
 def test_the_compiled_solve_has_no_host_callback_so_the_persistent_cache_keeps_it():
     # JAX's persistent compilation cache stores no program with host callbacks; the
     # solve's only ones were diffrax's checks of the sample times.
+    import diffrax as dfx
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -63,6 +64,12 @@ def test_the_compiled_solve_has_no_host_callback_so_the_persistent_cache_keeps_i
     system = rj.build_system(jeffcott_floating_ring())
     profile = rj.ConstantSpeed(300.0)
     ts = jnp.linspace(1e-3, 1e-2, 10)
+    # Another diffrax solve with as many sample times, traced first in the process (as
+    # other tests and users' scripts do): its raising check must not leak into ours.
+    other = jax.make_jaxpr(lambda y: dfx.diffeqsolve(
+        dfx.ODETerm(lambda t, y, a: -y), dfx.Tsit5(), 0.0, 1e-2, 1e-3, y,
+        saveat=dfx.SaveAt(ts=ts)).ys)(jnp.ones(3))
+    assert "callback" in str(other)  # the check outside rotorjax's solve still raises
     jaxpr = str(jax.make_jaxpr(
         lambda y: solve_window(system, profile, y, 0.0, 1e-2, ts).y_end)(system.initial_state()))
     assert "callback" not in jaxpr

@@ -160,6 +160,15 @@ def _check_sample_times(t0, t1, ts):
                          f"{float(t1)}]; got {ts.min()} ... {ts.max()} ({ts.size} times)")
 
 
+def _check_as_nan(x, pred, index, msgs, *, on_error):
+    """equinox's check, as a function of its own: jitted below, its traces are cached
+    apart from equinox's (filter_jit caches per function)."""
+    return _eqx_errors.branched_error_if_impl(x, pred, index, msgs, on_error=on_error)
+
+
+_CHECKS_AS_NAN = eqx.filter_jit(_check_as_nan)  # only ever traced with the checks as NaN
+
+
 @contextlib.contextmanager
 def _checks_without_host_callbacks():
     """Trace the solve with equinox's runtime checks returning NaN instead of raising.
@@ -170,15 +179,25 @@ def _checks_without_host_callbacks():
     with host callbacks: with the checks as NaN, a second run of the same model loads
     its compiled solve instead of compiling it again (tests/test_runtime.py). A bad
     sample time gives NaN samples, which the run-up reports as a non-finite state.
-    equinox reads ``EQX_ON_ERROR`` once at import; its module value is what tracing uses.
+
+    equinox resolves ``EQX_ON_ERROR`` (read once at import) while tracing its jitted
+    check, whose trace JAX then caches for inputs of the same shapes; so the check is
+    swapped for a jitted copy of its own that is only ever traced here (any other
+    diffrax solve in the process keeps equinox's raising check, and this one never
+    reuses a raising trace). A user's own ``EQX_ON_ERROR`` other than ``raise`` is left
+    alone.
     """
-    saved = _eqx_errors.EQX_ON_ERROR
-    if saved == "raise":
-        _eqx_errors.EQX_ON_ERROR = "nan"
+    saved, saved_check = _eqx_errors.EQX_ON_ERROR, _eqx_errors.branched_error_if_impl_jit
+    if saved != "raise":
+        yield
+        return
+    _eqx_errors.EQX_ON_ERROR = "nan"
+    _eqx_errors.branched_error_if_impl_jit = _CHECKS_AS_NAN
     try:
         yield
     finally:
         _eqx_errors.EQX_ON_ERROR = saved
+        _eqx_errors.branched_error_if_impl_jit = saved_check
 
 
 def _channels_at(system, profile, times, states, y_fill):
