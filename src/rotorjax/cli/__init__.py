@@ -98,6 +98,16 @@ def _positive_finite(value, flag, unit=""):
         fail(f"{flag}: must be a finite number > 0{unit}, got {value}")
 
 
+def check_run_flags(speed_max, ramp_rate, rtol, atol, t_end):
+    """The ramp, tolerance and end-time flags of run-up and sweep: positive and finite."""
+    _positive_finite(speed_max, "--speed-max", " Hz")
+    _positive_finite(ramp_rate, "--ramp-rate", " Hz/s")
+    _positive_finite(rtol, "--rtol")
+    _positive_finite(atol, "--atol")
+    if t_end is not None:
+        _positive_finite(t_end, "--t-end", " s")
+
+
 def _output_folder(out: Path):
     """``out`` as a writable folder, locked for this process (the lock is returned)."""
     from rotorjax.io.lock import LockedError, OutputLock
@@ -192,12 +202,7 @@ def run_up_command(
     (contact, ...), 130 interrupted (continue with --resume)."""
     if coupling not in COUPLINGS:
         fail(f"--coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
-    _positive_finite(speed_max, "--speed-max", " Hz")
-    _positive_finite(ramp_rate, "--ramp-rate", " Hz/s")
-    _positive_finite(rtol, "--rtol")
-    _positive_finite(atol, "--atol")
-    if t_end is not None:
-        _positive_finite(t_end, "--t-end", " s")
+    check_run_flags(speed_max, ramp_rate, rtol, atol, t_end)
     path = out / "runup.h5"
     if resume:
         _check_resumable(path)

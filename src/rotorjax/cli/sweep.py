@@ -146,7 +146,7 @@ def sweep_command(
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
-    from rotorjax.cli import _output_folder, _positive_finite, _turbocharger, run_errors
+    from rotorjax.cli import _output_folder, _turbocharger, check_run_flags, run_errors
     from rotorjax.io.sweeps import parameter_values
     from rotorjax.model.parameter_paths import check_values
     from rotorjax.plots.sweep import plot_sweep
@@ -162,12 +162,7 @@ def sweep_command(
     if not parameters:
         fail("--param: give at least one PATH=START:STOP:N (or --sweep-file)")
     grid = grid and not points
-    _positive_finite(speed_max, "--speed-max", " Hz")
-    _positive_finite(ramp_rate, "--ramp-rate", " Hz/s")
-    _positive_finite(rtol, "--rtol")
-    _positive_finite(atol, "--atol")
-    if t_end is not None:
-        _positive_finite(t_end, "--t-end", " s")
+    check_run_flags(speed_max, ramp_rate, rtol, atol, t_end)
     try:
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
