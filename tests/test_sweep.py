@@ -219,7 +219,7 @@ def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp
     """2 single-threaded worker processes, 2 batches of 3 members (the compiled solve of
     this module's sweep: the workers find it in the compile cache). The worker of batch 1
     is killed while it runs; Dask runs the batch again, the other worker is untouched."""
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a dependency of rotorjax: never skipped
     rows = [(3e-5, 50e-6), (3e-5, 56e-6), (2e-5, 50e-6)] * 2  # batch 1 repeats batch 0
     points = {PATHS[0]: [r[0] for r in rows], PATHS[1]: [r[1] for r in rows]}
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
