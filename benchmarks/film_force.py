@@ -52,7 +52,7 @@ def _numpy_film(params, state):
     couette = 2.0 * np.pi * viscosity * radius**3 * length / clearance
     out = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, k, xp=np)
     torque_a, torque_b = film_torques(
-        X, Y, out.force_x, out.force_y, out.sqrt_q, w_a, w_b, couette, clearance
+        X, Y, out.force_x, out.force_y, out.inv_sqrt_q, w_a, w_b, couette, clearance
     )
     return out.force_x, out.force_y, torque_a, torque_b
 

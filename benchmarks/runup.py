@@ -158,14 +158,14 @@ def numpy_rhs(c: NumpyConstants):
         inner = short_bearing_force(rel[:, 0], rel[:, 1], rel_d[:, 0], rel_d[:, 1],
                                     omega + ring_spin, c.force_coef_inner, xp=np)
         _, inner_torque_ring = film_torques(
-            rel[:, 0], rel[:, 1], inner.force_x, inner.force_y, inner.sqrt_q, omega, ring_spin,
+            rel[:, 0], rel[:, 1], inner.force_x, inner.force_y, inner.inv_sqrt_q, omega, ring_spin,
             c.couette_inner, c.clearance_inner)
         ecc = ring_pos / c.clearance_outer[:, None]
         ecc_d = ring_vel / c.clearance_outer[:, None]
         outer = short_bearing_force(ecc[:, 0], ecc[:, 1], ecc_d[:, 0], ecc_d[:, 1], ring_spin,
                                     c.force_coef_outer, xp=np)
         outer_torque_ring, _ = film_torques(
-            ecc[:, 0], ecc[:, 1], outer.force_x, outer.force_y, outer.sqrt_q, ring_spin, 0.0,
+            ecc[:, 0], ecc[:, 1], outer.force_x, outer.force_y, outer.inv_sqrt_q, ring_spin, 0.0,
             c.couette_outer, c.clearance_outer)
         on_journal = np.stack([inner.force_x, inner.force_y], axis=-1)
         on_ring = np.stack([outer.force_x, outer.force_y], axis=-1) - on_journal

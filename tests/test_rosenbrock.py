@@ -376,17 +376,51 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
 
 
-def test_kinematic_elimination_solves_the_same_linear_system():
-    """_kinematic_solver (the Schur complement of the position rows) equals a dense solve of
-    (I / gamma - h J) u = r for a Jacobian whose rows z are rate * e_v."""
-    from rotorjax.dynamics.rosenbrock import _kinematic_solver
+def test_kinematic_elimination_gives_the_inverse_of_w():
+    """_kinematic_inverse (the Schur complement of the position rows) equals the dense
+    inverse of I / gamma - h J for a Jacobian whose rows z are rate * e_v, and
+    _w_inverse without kinematics is the dense inverse itself."""
+    from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_inverse
 
     rng = np.random.default_rng(5)
     n, z, v, rate, h, gamma = 9, np.array([0, 1, 5]), np.array([2, 3, 7]), 6.3e3, 1e-5, 0.21
     jac = rng.standard_normal((n, n)) * 1e4
     jac[z] = 0.0
     jac[z, v] = rate
-    rhs = rng.standard_normal(n)
-    solve = _kinematic_solver(jnp.asarray(h * jac), h, gamma, z, v, rate)
-    expected = np.linalg.solve(np.eye(n) / gamma - h * jac, rhs)
-    np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-10)
+    expected = np.linalg.inv(np.eye(n) / gamma - h * jac)
+    inverse = _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, v, rate)
+    np.testing.assert_allclose(inverse, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    dense = _w_inverse(jnp.asarray(h * jac), h, gamma, None)
+    np.testing.assert_allclose(dense, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    with pytest.raises(ValueError, match="must not overlap"):
+        _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, np.array([0, 3, 7]), rate)
+
+
+def test_inverse_without_pivoting_and_its_fallback_under_jit_vmap_grad():
+    """Gauss-Jordan without row exchanges inverts a matrix with a positive definite
+    symmetric part; a matrix that needs row exchanges (a zero first pivot) takes the
+    LAPACK fallback, also when it is one member of a vmapped batch; the derivative is
+    d(A^-1) = -A^-1 dA A^-1."""
+    from rotorjax.dynamics.rosenbrock import _inverse_without_pivoting
+
+    rng = np.random.default_rng(11)
+    n = 7
+    skew = rng.standard_normal((n, n))
+    positive_real = 5.0 * np.eye(n) + 0.5 * (skew - skew.T) + 0.1 * rng.standard_normal((n, n))
+    needs_exchanges = rng.standard_normal((n, n))
+    needs_exchanges[0, 0] = 0.0
+    inverse = jax.jit(_inverse_without_pivoting)
+    for matrix in (positive_real, needs_exchanges):
+        np.testing.assert_allclose(inverse(jnp.asarray(matrix)), np.linalg.inv(matrix),
+                                   rtol=1e-9, atol=1e-12)
+    batch = jnp.asarray(np.stack([positive_real, needs_exchanges, 2.0 * positive_real]))
+    np.testing.assert_allclose(jax.jit(jax.vmap(_inverse_without_pivoting))(batch),
+                               np.linalg.inv(np.asarray(batch)), rtol=1e-9, atol=1e-12)
+    direction = rng.standard_normal((n, n))
+    _, tangent = jax.jvp(_inverse_without_pivoting, (jnp.asarray(positive_real),),
+                         (jnp.asarray(direction),))
+    expected = -np.linalg.inv(positive_real) @ direction @ np.linalg.inv(positive_real)
+    np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-12)
+    grad = jax.grad(lambda a: jnp.trace(_inverse_without_pivoting(a)))(jnp.asarray(positive_real))
+    inv = np.linalg.inv(positive_real)
+    np.testing.assert_allclose(grad, -(inv @ inv).T, rtol=1e-8, atol=1e-12)

@@ -47,7 +47,7 @@ class FilmBank(eqx.Module):
         """``(n_films, 4)`` forces and torques of the ``(n_films, 6)`` kernel inputs ``Z``."""
         X, Y, Xd, Yd, w_a, w_b = (Z[:, k] for k in range(KERNEL_INPUTS))
         force = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, self.force_coefficient)
-        torque_a, torque_b = film_torques(X, Y, force.force_x, force.force_y, force.sqrt_q,
+        torque_a, torque_b = film_torques(X, Y, force.force_x, force.force_y, force.inv_sqrt_q,
                                           w_a, w_b, self.couette_coefficient, self.clearance)
         return jnp.stack([force.force_x, force.force_y, torque_a, torque_b], axis=1)
 

@@ -3,8 +3,13 @@
 A Rosenbrock method replaces the Newton iterations of an implicit Runge-Kutta step by
 linear solves with one matrix per step. Each step costs one dense Jacobian of the
 vector field (forward mode; the time derivative is one more column of the same pass),
-one LU factorisation of ``W = I / gamma - h J`` and, per stage, one evaluation of the
-vector field and one pair of triangular solves; there is no nonlinear iteration.
+one inverse of ``W = I / gamma - h J`` and, per stage, one evaluation of the vector
+field and one matrix-vector product with ``W^-1``; there is no nonlinear iteration.
+The inverse is formed explicitly (by LU) because a compiled step of a few dozen states
+costs per operation, not per flop: a product is one operation where a pair of
+triangular solves is several; ``W`` is well conditioned for the step sizes the error
+control accepts (its eigenvalues are ``1 / gamma - h lambda``, with ``Re lambda <= 0``
+for the stiff modes).
 
 Formulation (Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed.,
 1996, Sec. IV.7, the implementation without matrix-vector products; multiplied by h):
@@ -46,9 +51,9 @@ from typing import ClassVar
 
 import diffrax as dfx
 import equinox as eqx
+import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
-import jax.scipy.linalg as jsl
 import jax.tree_util as jtu
 import numpy as np
 from diffrax._term import WrapTerm  # the direction wrapper diffeqsolve puts around terms
@@ -255,36 +260,111 @@ def _own_kinematics(terms):
     return np.asarray(z_index), np.asarray(v_index), direction * rate
 
 
-def _kinematic_solver(h_jac, h, gamma, z_index, v_index, rate):
-    """``rhs -> (I / gamma - h J)^-1 rhs`` for a field whose rows z are ``rate * y_v``.
+def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
+    """``(I / gamma - h J)^-1`` as an explicit matrix, for a field whose rows z are
+    ``rate * y_v``.
 
     With ``o`` the other rows (they contain v) and E selecting v from them, the z rows
-    of the system read ``u_z / gamma - h rate E u_o = r_z``; substituting
+    of ``(I / gamma - h J) u = r`` read ``u_z / gamma - h rate E u_o = r_z``; substituting
     ``u_z = gamma (r_z + h rate E u_o)`` into the o rows leaves the Schur complement
 
-        (I / gamma - h J_oo - gamma h rate (h J_oz) E) u_o = r_o + gamma (h J_oz) r_z,
+        S u_o = r_o + gamma (h J_oz) r_z,   S = I / gamma - h J_oo - gamma h rate (h J_oz) E,
 
-    one LU of the smaller matrix (18 x 18 instead of 34 x 34 for the rigid run-up).
+    so one inverse of the smaller S (18 x 18 instead of 34 x 34 for the rigid run-up)
+    gives every block of the inverse:
+
+        u_o = S^-1 r_o + C r_z,                 C = gamma S^-1 (h J_oz),
+        u_z = gamma h rate E (S^-1 r_o + C r_z) + gamma r_z.
     """
     n = h_jac.shape[0]
     other = np.setdiff1d(np.arange(n), z_index)
     v_in_other = np.searchsorted(other, v_index)
     if not np.array_equal(other[v_in_other], v_index):
         raise ValueError("LinearisedODETerm.kinematics: v_index must not overlap z_index")
-    hj_oo = h_jac[np.ix_(other, other)]
-    hj_oz = h_jac[np.ix_(other, z_index)]
+    hj_o = _take(h_jac, other, axis=0)
+    hj_oo, hj_oz = _take(hj_o, other, axis=1), _take(hj_o, z_index, axis=1)
     coupling = gamma * h * rate
-    schur = (jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo).at[:, v_in_other].add(
-        -coupling * hj_oz)
-    lu_and_pivots = jsl.lu_factor(schur)
+    # S = I / gamma - hJ_oo - coupling (hJ_oz) E: E puts column j of hJ_oz at column v_j.
+    scatter_v = np.zeros((z_index.size, other.size))
+    scatter_v[np.arange(z_index.size), v_in_other] = 1.0
+    schur = jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo - coupling * (hj_oz @ scatter_v)
+    schur_inverse = _inverse_without_pivoting(schur)
+    c_block = gamma * (schur_inverse @ hj_oz)
+    rows_o = jnp.concatenate([schur_inverse, c_block], axis=1)  # columns (o, z)
+    rows_z = coupling * _take(rows_o, v_in_other, axis=0) + np.concatenate(
+        [np.zeros((z_index.size, other.size)), gamma * np.eye(z_index.size)], axis=1)
+    # Rows and columns are ordered (o, z) so far; back to the state's order.
+    back = np.argsort(np.concatenate([other, z_index]))
+    ordered = jnp.concatenate([rows_o, rows_z], axis=0)
+    return _take(_take(ordered, back, axis=0), back, axis=1)
 
-    def solve(rhs):
-        r_z, r_o = rhs[z_index], rhs[other]
-        u_o = jsl.lu_solve(lu_and_pivots, r_o + gamma * (hj_oz @ r_z))
-        u_z = gamma * (r_z + (h * rate) * u_o[v_in_other])
-        return jnp.zeros_like(rhs).at[z_index].set(u_z).at[other].set(u_o)
 
-    return solve
+THRESHOLD_PIVOTING = 0.1
+"""Smallest ratio of a Gauss-Jordan pivot to the largest entry left in its column that
+:func:`_inverse_without_pivoting` accepts (threshold pivoting, Duff, Erisman & Reid,
+*Direct Methods for Sparse Matrices*, 2nd ed., 2017, Sec. 4.4)."""
+
+
+def _inverse_without_pivoting(matrix):
+    """The inverse of a small matrix by Gauss-Jordan elimination on ``[A | I]`` in the
+    natural pivot order, one fused rank-one update per column (a LAPACK inverse is a few
+    slow library calls at this size); if any pivot falls below
+    :data:`THRESHOLD_PIVOTING` of its column, the LAPACK inverse (partial pivoting).
+
+    The Schur complement of a Rosenbrock step, ``I / gamma + h C + gamma h^2 K`` plus
+    smaller skew terms (damping C, stiffness K), has a positive definite symmetric part
+    for the steps the error control accepts; elimination without pivoting is then stable
+    (Golub & Van Loan, *Matrix Computations*, 4th ed., 2013, Sec. 4.4.3) and the fallback
+    is not taken. Under ``vmap`` the fallback runs for the whole batch when one member
+    needs it.
+    """
+    n = matrix.shape[-1]
+    identity = jnp.eye(n, dtype=matrix.dtype)
+    work = jnp.concatenate([matrix, identity], axis=1)
+    worst = jnp.asarray(jnp.inf, matrix.dtype)
+    for k in range(n):
+        column = work[:, k]
+        pivot = column[k]
+        largest = jnp.max(jnp.abs(column[k:]))
+        worst = jnp.minimum(worst, jnp.abs(pivot) / largest)
+        row = work[k] / pivot
+        work = work - jnp.outer(column - identity[k], row)
+    inverse = work[:, n:]
+    unsafe = ~(worst >= THRESHOLD_PIVOTING)  # also NaN
+    return jax.lax.cond(eqxi.unvmap_any(unsafe),
+                        lambda: jnp.where(unsafe, jnp.linalg.inv(matrix), inverse),
+                        lambda: inverse)
+
+
+def _take(x, index, axis):
+    """``x`` at the static ``index`` along ``axis``, as slices of its contiguous runs (one
+    fused copy where a gather would be a separate, slower operation)."""
+    index = np.asarray(index)
+    breaks = np.flatnonzero(np.diff(index) != 1) + 1
+    runs = np.split(index, breaks)
+    pieces = [jax.lax.slice_in_dim(x, int(run[0]), int(run[-1]) + 1, axis=axis) for run in runs]
+    return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces, axis=axis)
+
+
+def _w_inverse(h_jac, h, gamma, kinematics):
+    """``(I / gamma - h J)^-1``, explicitly: each stage's linear solve is then one
+    matrix-vector product (a compiled step of this size is bound by the number of its
+    operations, and a product is one where a pair of triangular solves is several)."""
+    if kinematics is not None:
+        return _kinematic_inverse(h_jac, h, gamma, *kinematics)
+    return jnp.linalg.inv(jnp.eye(h_jac.shape[0], dtype=h_jac.dtype) / gamma - h_jac)
+
+
+def _combination(coefficients, vectors, start=None):
+    """``start + sum_j coefficients[j] vectors[j]``, the tableau's zeros left out (one fused
+    elementwise expression in the compiled step)."""
+    total = start
+    for coefficient, vector in zip(coefficients, vectors, strict=True):
+        if coefficient == 0.0:
+            continue
+        term = vector if coefficient == 1.0 else float(coefficient) * vector
+        total = term if total is None else total + term
+    return total
 
 
 def _own_linearisation(terms, t, y, args):
@@ -358,45 +438,56 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
             jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
             h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
-        kinematics = _own_kinematics(terms)
-        if kinematics is not None:
-            solve_w = _kinematic_solver(h_jac, dt, tableau.gamma, *kinematics)
+        w_inverse = _w_inverse(h_jac, dt, tableau.gamma, _own_kinematics(terms))
+        first = w_inverse @ (f0 + tableau.time_weights[0] * h2_dfdt)
+        if self.unroll_stages:
+            increments = self._unrolled_stages(increment, t0, dt, y0_flat, h2_dfdt, w_inverse,
+                                               first)
         else:
-            lu_and_pivots = jsl.lu_factor(
-                jnp.eye(y0_flat.size, dtype=h_jac.dtype) / tableau.gamma - h_jac)
+            increments = self._scanned_stages(increment, t0, dt, y0_flat, h2_dfdt, w_inverse,
+                                              first)
+        y1 = unravel(_combination(tableau.solution_weights, increments, y0_flat))
+        y_error = unravel(_combination(tableau.error_weights, increments))
+        rows = jnp.stack([_combination(row, increments) for row in tableau.dense_weights])
+        dense_info = dict(y0=y0, y1=y1, rows=jax.vmap(unravel)(rows))
+        return y1, y_error, dense_info, None, dfx.RESULTS.successful
 
-            def solve_w(rhs):
-                return jsl.lu_solve(lu_and_pivots, rhs)
-        # Stage 1 uses f0 from the Jacobian pass; stages 2..s run in one scan (one copy
-        # of the vector field in the compiled step). Row i of `increments` holds u_i.
+    def _unrolled_stages(self, increment, t0, dt, y0_flat, h2_dfdt, w_inverse, first):
+        """The stages u_2 .. u_s written out: each combination of earlier stages is one
+        fused expression with the tableau's constants (module doc)."""
+        tableau = self.tableau
+        increments = [first]
+        for i in range(1, tableau.stages):
+            y_stage = _combination(tableau.a[i, :i], increments, y0_flat)
+            rhs = _combination(tableau.c[i, :i], increments,
+                               increment(t0 + float(tableau.nodes[i]) * dt, y_stage))
+            if tableau.time_weights[i] != 0.0:
+                rhs = rhs + float(tableau.time_weights[i]) * h2_dfdt
+            increments.append(w_inverse @ rhs)
+        return increments
 
-        stages = tableau.stages
-        first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
-        increments = jnp.zeros((stages, y0_flat.size), y0_flat.dtype).at[0].set(first)
+    def _scanned_stages(self, increment, t0, dt, y0_flat, h2_dfdt, w_inverse, first):
+        """The stages u_2 .. u_s in one ``lax.scan`` (one copy of the vector field in the
+        compiled step: shorter compiles, slower steps)."""
+        tableau, dtype = self.tableau, y0_flat.dtype
 
         def stage(increments, coefficients):
             index, a_row, c_row, node, time_weight = coefficients
             y_stage = y0_flat + a_row @ increments
             rhs = increment(t0 + node * dt, y_stage) + c_row @ increments
-            u = solve_w(rhs + time_weight * h2_dfdt)
+            u = w_inverse @ (rhs + time_weight * h2_dfdt)
             return increments.at[index].set(u), None
 
-        dtype = y0_flat.dtype
+        increments = jnp.zeros((tableau.stages, y0_flat.size), dtype).at[0].set(first)
         coefficients = (
-            jnp.arange(1, stages),
+            jnp.arange(1, tableau.stages),
             jnp.asarray(tableau.a[1:], dtype),
             jnp.asarray(tableau.c[1:], dtype),
             jnp.asarray(tableau.nodes[1:], dtype),
             jnp.asarray(tableau.time_weights[1:], dtype),
         )
-        increments, _ = jax.lax.scan(stage, increments, coefficients,
-                                     unroll=stages - 1 if self.unroll_stages else 1)
-
-        y1 = unravel(y0_flat + jnp.asarray(tableau.solution_weights, dtype) @ increments)
-        y_error = unravel(jnp.asarray(tableau.error_weights, dtype) @ increments)
-        rows = jnp.asarray(tableau.dense_weights, dtype) @ increments
-        dense_info = dict(y0=y0, y1=y1, rows=jax.vmap(unravel)(rows))
-        return y1, y_error, dense_info, None, dfx.RESULTS.successful
+        increments, _ = jax.lax.scan(stage, increments, coefficients)
+        return list(increments)
 
 
 class Rodas4(AbstractRosenbrock):

@@ -247,16 +247,30 @@ class RunUpSystem(eqx.Module):
         omega, domega = profile.omega(t), profile.domega(t)
         return omega, domega, unbalance_coefficients(omega, domega, profile.angle(t))
 
-    def _affine(self, x, drive):
+    def _affine(self, x, drive, products=None):
+        """The affine part of the right-hand side; ``products`` = ``(A_0 x, A_1 x, A_2 x)``
+        if already taken (:meth:`_state_products`)."""
         omega, domega, unbalance = drive
-        A = self.linear_matrices
-        return ((A[0] + domega * A[1] + omega * A[2]) @ x + self.constant_forcing
-                + self.unbalance_forcing @ unbalance)
+        if products is None:
+            products = self._state_products(x)[0]
+        return (products[0] + domega * products[1] + omega * products[2]
+                + self.constant_forcing + self.unbalance_forcing @ unbalance)
+
+    def _state_products(self, x):
+        """``((A_0 x, A_1 x, A_2 x), P x)`` as one matrix-vector product (a compiled step
+        costs per operation; the stacked matrix is loop-invariant, so XLA builds it once
+        outside the solver's loop)."""
+        n = x.shape[-1]
+        stacked = jnp.concatenate([self.linear_matrices.reshape(-1, n), self.kernel_input_map])
+        products = stacked @ x
+        return products[:3 * n].reshape(3, n), products[3 * n:]
 
     def vector_field(self, t, x, profile):
         drive = self._drive(t, profile)
-        outputs = self.film_bank.outputs(self.film_kernel_inputs(x, drive[0]))
-        return self._affine(x, drive) + self.kernel_output_map @ outputs.reshape(-1)
+        linear, film_inputs = self._state_products(x)
+        Z = (film_inputs + self.kernel_input_speed * drive[0]).reshape(-1, KERNEL_INPUTS)
+        outputs = self.film_bank.outputs(Z)
+        return self._affine(x, drive, linear) + self.kernel_output_map @ outputs.reshape(-1)
 
     def linearise(self, t, x, profile):
         """``(f, df/dx, df/dt)`` at (t, x): the right-hand side, its Jacobian and its time

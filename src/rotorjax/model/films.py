@@ -92,8 +92,8 @@ class ShortBearingForce(NamedTuple):
     """Force on the inner member along x [units of k times 1/s, N for k in N s]."""
     force_y: Array
     """Force on the inner member along y."""
-    sqrt_q: Array
-    """sqrt(1 - eps^2) at the (saturated) offset used; reuse it for the torques."""
+    inv_sqrt_q: Array
+    """1 / sqrt(1 - eps^2) at the (saturated) offset used; reuse it for the torques."""
 
 
 def short_bearing_force(X, Y, Xd, Yd, w, k, *, xp=jnp) -> ShortBearingForce:
@@ -111,46 +111,50 @@ def short_bearing_force(X, Y, Xd, Yd, w, k, *, xp=jnp) -> ShortBearingForce:
     one fused elementwise expression under jit. Formula: module docstring.
     """
     eps_sq = X * X + Y * Y
-    # Contact saturation (module docstring): pull the offset back to eps_used < 1.
+    # Contact saturation (module docstring): pull the offset back to eps_used < 1, with
+    # q_used = q_s^2 / d, d = 2 q_s - 1 + eps^2, and 1 - q_used = (eps^2 - (1 - q_s)^2) / d.
     saturated = eps_sq > SATURATION_ECCENTRICITY**2
     eps_sq_hi = xp.where(saturated, eps_sq, 1.0)
-    q_used = _Q_SATURATION**2 / (2.0 * _Q_SATURATION - 1.0 + eps_sq_hi)
-    shrink = xp.where(saturated, xp.sqrt((1.0 - q_used) / eps_sq_hi), 1.0)
+    inv_d_eps_sq = 1.0 / ((2.0 * _Q_SATURATION - 1.0 + eps_sq_hi) * eps_sq_hi)
+    q_used = _Q_SATURATION**2 * eps_sq_hi * inv_d_eps_sq
+    shrink_sq = (eps_sq_hi - (1.0 - _Q_SATURATION) ** 2) * inv_d_eps_sq  # (1 - q_used) / eps^2
+    shrink = xp.where(saturated, xp.sqrt(shrink_sq), 1.0)
     X = shrink * X
     Y = shrink * Y
     q = xp.where(saturated, q_used, 1.0 - eps_sq)
 
+    # Written with few divisions and roots, each shared by products: a compiled step
+    # costs per fused operation, and each of them that several terms share is one.
     u = w * X - 2.0 * Yd
     v = w * Y + 2.0 * Xd
     rho_sq = u * u + v * v
     regular = rho_sq > _RHO_SQ_TINY
-    rho_safe = xp.sqrt(xp.where(regular, rho_sq, 1.0))
-    rho = xp.where(regular, rho_safe, 0.0)
-    inv_rho = 1.0 / rho_safe
+    inv_rho = 1.0 / xp.sqrt(xp.where(regular, rho_sq, 1.0))
+    rho = xp.where(regular, rho_sq * inv_rho, 0.0)
     s1 = 2.0 * (X * Xd + Y * Yd) * inv_rho
     s2 = -(X * u + Y * v) * inv_rho
 
-    sqrt_q = xp.sqrt(q)
-    inv_q = 1.0 / q
-    G = (2.0 / sqrt_q) * (0.5 * np.pi + xp.arctan(s1 / sqrt_q))
+    inv_sqrt_q = 1.0 / xp.sqrt(q)
+    inv_q = inv_sqrt_q * inv_sqrt_q
+    G = (2.0 * inv_sqrt_q) * (0.5 * np.pi + xp.arctan(s1 * inv_sqrt_q))
     V = (2.0 + s1 * G) * inv_q
     S = s2 / (1.0 - s2 * s2)
     radial = 3.0 * rho * V
     scale = -k * inv_q
     force_x = scale * (X * radial + v * G + 2.0 * u * S)
     force_y = scale * (Y * radial - u * G + 2.0 * v * S)
-    return ShortBearingForce(force_x, force_y, sqrt_q)
+    return ShortBearingForce(force_x, force_y, inv_sqrt_q)
 
 
-def film_torques(X, Y, force_x, force_y, sqrt_q, w_a, w_b, couette_coefficient, clearance):
+def film_torques(X, Y, force_x, force_y, inv_sqrt_q, w_a, w_b, couette_coefficient, clearance):
     """Friction torques (T_a, T_b) [N m] about each member's own centre (module docstring).
 
-    ``X, Y`` are the true scaled offsets, ``force_*`` and ``sqrt_q`` the output of
+    ``X, Y`` are the true scaled offsets, ``force_*`` and ``inv_sqrt_q`` the output of
     :func:`short_bearing_force`, ``w_a, w_b`` the members' spins [rad/s]. Pure
     arithmetic, so it works on NumPy arrays as well.
     """
     pressure_moment = -0.5 * clearance * (X * force_y - Y * force_x)
-    couette = couette_coefficient * (w_b - w_a) / sqrt_q
+    couette = couette_coefficient * (w_b - w_a) * inv_sqrt_q
     return couette + pressure_moment, pressure_moment - couette
 
 
@@ -191,7 +195,7 @@ def film_state(film: Film, r_a, v_a, w_a, r_b, v_b, w_b) -> FilmResult:
     Yd = (v_a[..., 1] - v_b[..., 1]) / C
     out = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, film.force_coefficient)
     torque_a, torque_b = film_torques(
-        X, Y, out.force_x, out.force_y, out.sqrt_q, w_a, w_b, film.couette_coefficient, C
+        X, Y, out.force_x, out.force_y, out.inv_sqrt_q, w_a, w_b, film.couette_coefficient, C
     )
     return FilmResult(
         force=jnp.stack([out.force_x, out.force_y], axis=-1),
