@@ -279,7 +279,7 @@ def _numba_film_force():
         radial = 3.0 * rho * V
         scale = -k / q
         return (scale * (X * radial + v * G + 2.0 * u * S),
-                scale * (Y * radial - u * G + 2.0 * v * S), sqrt_q)
+                scale * (Y * radial - u * G + 2.0 * v * S), 1.0 / sqrt_q)
 
     return film_force
 
@@ -513,8 +513,14 @@ def full_scipy(model, profile, rtol, atol):
     settings = SolverSettings(rtol=rtol, atol=atol)
     n_segments, segment, n_per_segment = sample_grid(profile, profile.t_end, settings)
     t_eval = np.linspace(0.0, profile.t_end, n_segments * n_per_segment + 1)
+    # The same equations as rotorjax's: checked at the start and at a generic state
+    # (rings off centre and spinning, every film loaded) before anything is timed.
+    start_state = np.asarray(system.initial_state())
+    generic = start_state + 0.3 * np.random.default_rng(0).standard_normal(start_state.size)
+    field = jax.jit(lambda t, x: system.vector_field(t, x, profile))
+    check_rhs("numba", rhs, field, 5.0, [start_state, generic])
     counted = Counted(rhs)
-    counted(0.0, np.asarray(system.initial_state()))  # numba compiles here, not in the run
+    counted(0.0, start_state)  # numba compiles here, not in the run
     counted.calls = 0
     start = time.perf_counter()
     sol = solve_ivp(counted, (0.0, profile.t_end), np.asarray(system.initial_state()),

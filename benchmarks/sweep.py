@@ -227,17 +227,18 @@ def _lsoda_loop(model, member_model, scales, profile, y0, t0, t1, ts, settings, 
         rhs = numba_rhs(NumpyConstants.from_system(system, profile))
         rhs(t0, np.asarray(y0))  # compile before timing
         tasks.append((rhs, np.asarray(y0), t0, t1, ts, settings.rtol, settings.atol))
-    start = time.perf_counter()
-    if workers > 1:
-        # Forked workers inherit the compiled numba RHS of every member: pass indices only.
-        import multiprocessing as mp
+    # Always in forked workers (one for one device: the members one after the other).
+    # They inherit the compiled numba RHS of every member (pass indices only) but none of
+    # the main process's threads: run in the main process after the JAX work, the same
+    # loop was 20-28x slower (its Python callbacks compete with those threads).
+    import multiprocessing as mp
 
-        _TASKS[:] = tasks
-        with mp.get_context("fork").Pool(workers) as pool:
-            results = pool.map(_lsoda_task, range(len(tasks)))
-    else:
-        results = [_lsoda_member(task) for task in tasks]
-    wall = time.perf_counter() - start
+    _TASKS[:] = tasks
+    with mp.get_context("fork").Pool(workers) as pool:
+        pool.map(_lsoda_task, [0] * workers)  # start the workers before the clock
+        start = time.perf_counter()
+        results = pool.map(_lsoda_task, range(len(tasks)), chunksize=1)
+        wall = time.perf_counter() - start
     return {"lsoda_wall_s": wall, "lsoda_per_member_ms": 1e3 * wall / len(scales),
             "lsoda_y_end": np.stack([r[1] for r in results])}
 
