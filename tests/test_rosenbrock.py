@@ -376,24 +376,35 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
 
 
-def test_kinematic_elimination_gives_the_inverse_of_w():
-    """_kinematic_inverse (the Schur complement of the position rows) equals the dense
-    inverse of I / gamma - h J for a Jacobian whose rows z are rate * e_v, and
-    _w_inverse without kinematics is the dense inverse itself."""
-    from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_inverse
+@pytest.mark.parametrize("n, z, v", [
+    (9, np.array([0, 1, 5]), np.array([2, 3, 7])),  # explicit inverse (small)
+    (40, np.arange(0, 8), np.arange(8, 16)),  # LU of the Schur complement (32 > 24 rows)
+])
+def test_every_linear_solve_path_solves_the_same_system(n, z, v):
+    """_w_solver (explicit inverse of the Schur complement of the position rows for small
+    systems, its LU for large ones, and both without kinematic rows) equals a dense solve
+    of (I / gamma - h J) u = r for a Jacobian whose rows z are rate * e_v; so does the
+    explicit _kinematic_inverse."""
+    from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_solver
 
     rng = np.random.default_rng(5)
-    n, z, v, rate, h, gamma = 9, np.array([0, 1, 5]), np.array([2, 3, 7]), 6.3e3, 1e-5, 0.21
+    rate, h, gamma = 6.3e3, 1e-5, 0.21
     jac = rng.standard_normal((n, n)) * 1e4
     jac[z] = 0.0
     jac[z, v] = rate
-    expected = np.linalg.inv(np.eye(n) / gamma - h * jac)
-    inverse = _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, v, rate)
-    np.testing.assert_allclose(inverse, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
-    dense = _w_inverse(jnp.asarray(h * jac), h, gamma, None)
-    np.testing.assert_allclose(dense, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    rhs = rng.standard_normal(n)
+    w = np.eye(n) / gamma - h * jac
+    expected = np.linalg.solve(w, rhs)
+    for kinematics in ((z, v, rate), None):
+        solve = _w_solver(jnp.asarray(h * jac), h, gamma, kinematics)
+        np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-9,
+                                   atol=1e-12 * np.abs(expected).max())
+    if n - z.size <= 24:
+        inverse = _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, v, rate)
+        np.testing.assert_allclose(inverse, np.linalg.inv(w), rtol=1e-9,
+                                   atol=1e-12 * np.abs(np.linalg.inv(w)).max())
     with pytest.raises(ValueError, match="must not overlap"):
-        _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, np.array([0, 3, 7]), rate)
+        _w_solver(jnp.asarray(h * jac), h, gamma, (z, z, rate))
 
 
 def test_inverse_without_pivoting_and_its_fallback_under_jit_vmap_grad():

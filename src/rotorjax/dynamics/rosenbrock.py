@@ -54,6 +54,7 @@ import equinox as eqx
 import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
+import jax.scipy.linalg as jsl
 import jax.tree_util as jtu
 import numpy as np
 from diffrax._term import WrapTerm  # the direction wrapper diffeqsolve puts around terms
@@ -260,21 +261,24 @@ def _own_kinematics(terms):
     return np.asarray(z_index), np.asarray(v_index), direction * rate
 
 
-def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
-    """``(I / gamma - h J)^-1`` as an explicit matrix, for a field whose rows z are
-    ``rate * y_v``.
+EXPLICIT_INVERSE_MAX_SIZE = 24
+"""Largest system (after the kinematic elimination) whose ``W^-1`` the solver forms
+explicitly; larger ones keep an LU factorisation and two triangular solves per stage
+(measured: the explicit inverse wins for the 18 x 18 rigid run-up and loses for the
+46 x 46 coupled one, docs/numerics.md "Linear solves")."""
+
+
+def _schur_complement(h_jac, h, gamma, z_index, v_index, rate):
+    """The Schur complement of the kinematic rows z of ``W = I / gamma - h J`` (rows z of
+    the field are ``rate * y_v``), with what the back-substitution needs.
 
     With ``o`` the other rows (they contain v) and E selecting v from them, the z rows
-    of ``(I / gamma - h J) u = r`` read ``u_z / gamma - h rate E u_o = r_z``; substituting
-    ``u_z = gamma (r_z + h rate E u_o)`` into the o rows leaves the Schur complement
+    of ``W u = r`` read ``u_z / gamma - h rate E u_o = r_z``; substituting
+    ``u_z = gamma (r_z + h rate E u_o)`` into the o rows leaves
 
         S u_o = r_o + gamma (h J_oz) r_z,   S = I / gamma - h J_oo - gamma h rate (h J_oz) E,
 
-    so one inverse of the smaller S (18 x 18 instead of 34 x 34 for the rigid run-up)
-    gives every block of the inverse:
-
-        u_o = S^-1 r_o + C r_z,                 C = gamma S^-1 (h J_oz),
-        u_z = gamma h rate E (S^-1 r_o + C r_z) + gamma r_z.
+    one system of the size of ``o`` (18 instead of 34 for the rigid run-up).
     """
     n = h_jac.shape[0]
     other = np.setdiff1d(np.arange(n), z_index)
@@ -284,10 +288,21 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
     hj_o = _take(h_jac, other, axis=0)
     hj_oo, hj_oz = _take(hj_o, other, axis=1), _take(hj_o, z_index, axis=1)
     coupling = gamma * h * rate
-    # S = I / gamma - hJ_oo - coupling (hJ_oz) E: E puts column j of hJ_oz at column v_j.
-    scatter_v = np.zeros((z_index.size, other.size))
-    scatter_v[np.arange(z_index.size), v_in_other] = 1.0
-    schur = jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo - coupling * (hj_oz @ scatter_v)
+    # E puts column j of hJ_oz at column v_j.
+    schur = (jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo).at[:, v_in_other].add(
+        -coupling * hj_oz)
+    return schur, hj_oz, other, v_in_other, coupling
+
+
+def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
+    """``(I / gamma - h J)^-1`` as an explicit matrix, from the inverse of the Schur
+    complement S of the kinematic rows (:func:`_schur_complement`):
+
+        u_o = S^-1 r_o + C r_z,                 C = gamma S^-1 (h J_oz),
+        u_z = gamma h rate E (S^-1 r_o + C r_z) + gamma r_z.
+    """
+    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
+        h_jac, h, gamma, z_index, v_index, rate)
     schur_inverse = _inverse_without_pivoting(schur)
     c_block = gamma * (schur_inverse @ hj_oz)
     rows_o = jnp.concatenate([schur_inverse, c_block], axis=1)  # columns (o, z)
@@ -297,6 +312,45 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
     back = np.argsort(np.concatenate([other, z_index]))
     ordered = jnp.concatenate([rows_o, rows_z], axis=0)
     return _take(_take(ordered, back, axis=0), back, axis=1)
+
+
+def _kinematic_lu_solver(h_jac, h, gamma, z_index, v_index, rate):
+    """``rhs -> (I / gamma - h J)^-1 rhs`` by an LU of the Schur complement S
+    (:func:`_schur_complement`) and a pair of triangular solves per right-hand side."""
+    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
+        h_jac, h, gamma, z_index, v_index, rate)
+    lu_and_pivots = jsl.lu_factor(schur)
+
+    def solve(rhs):
+        r_z, r_o = rhs[z_index], rhs[other]
+        u_o = jsl.lu_solve(lu_and_pivots, r_o + gamma * (hj_oz @ r_z))
+        u_z = gamma * r_z + coupling * u_o[v_in_other]
+        return jnp.zeros_like(rhs).at[z_index].set(u_z).at[other].set(u_o)
+
+    return solve
+
+
+def _w_solver(h_jac, h, gamma, kinematics):
+    """``rhs -> (I / gamma - h J)^-1 rhs`` for every stage of one step.
+
+    Up to :data:`EXPLICIT_INVERSE_MAX_SIZE` (after the kinematic elimination) the
+    inverse is formed once and each solve is one matrix-vector product: a compiled step
+    of this size costs per operation, and a product is one where a pair of triangular
+    solves is several. Larger systems keep the LU factorisation.
+    """
+    n = h_jac.shape[0]
+    if kinematics is not None:
+        size = n - np.asarray(kinematics[0]).size
+        if size <= EXPLICIT_INVERSE_MAX_SIZE:
+            inverse = _kinematic_inverse(h_jac, h, gamma, *kinematics)
+            return lambda rhs: inverse @ rhs
+        return _kinematic_lu_solver(h_jac, h, gamma, *kinematics)
+    w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
+    if n <= EXPLICIT_INVERSE_MAX_SIZE:
+        inverse = jnp.linalg.inv(w)
+        return lambda rhs: inverse @ rhs
+    lu_and_pivots = jsl.lu_factor(w)
+    return lambda rhs: jsl.lu_solve(lu_and_pivots, rhs)
 
 
 THRESHOLD_PIVOTING = 0.1
@@ -344,15 +398,6 @@ def _take(x, index, axis):
     runs = np.split(index, breaks)
     pieces = [jax.lax.slice_in_dim(x, int(run[0]), int(run[-1]) + 1, axis=axis) for run in runs]
     return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces, axis=axis)
-
-
-def _w_inverse(h_jac, h, gamma, kinematics):
-    """``(I / gamma - h J)^-1``, explicitly: each stage's linear solve is then one
-    matrix-vector product (a compiled step of this size is bound by the number of its
-    operations, and a product is one where a pair of triangular solves is several)."""
-    if kinematics is not None:
-        return _kinematic_inverse(h_jac, h, gamma, *kinematics)
-    return jnp.linalg.inv(jnp.eye(h_jac.shape[0], dtype=h_jac.dtype) / gamma - h_jac)
 
 
 def _combination(coefficients, vectors, start=None):
@@ -438,13 +483,13 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
             jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
             h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
-        w_inverse = _w_inverse(h_jac, dt, tableau.gamma, _own_kinematics(terms))
-        first = w_inverse @ (f0 + tableau.time_weights[0] * h2_dfdt)
+        solve_w = _w_solver(h_jac, dt, tableau.gamma, _own_kinematics(terms))
+        first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
         if self.unroll_stages:
-            increments = self._unrolled_stages(increment, t0, dt, y0_flat, h2_dfdt, w_inverse,
+            increments = self._unrolled_stages(increment, t0, dt, y0_flat, h2_dfdt, solve_w,
                                                first)
         else:
-            increments = self._scanned_stages(increment, t0, dt, y0_flat, h2_dfdt, w_inverse,
+            increments = self._scanned_stages(increment, t0, dt, y0_flat, h2_dfdt, solve_w,
                                               first)
         y1 = unravel(_combination(tableau.solution_weights, increments, y0_flat))
         y_error = unravel(_combination(tableau.error_weights, increments))
@@ -452,7 +497,7 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
         dense_info = dict(y0=y0, y1=y1, rows=jax.vmap(unravel)(rows))
         return y1, y_error, dense_info, None, dfx.RESULTS.successful
 
-    def _unrolled_stages(self, increment, t0, dt, y0_flat, h2_dfdt, w_inverse, first):
+    def _unrolled_stages(self, increment, t0, dt, y0_flat, h2_dfdt, solve_w, first):
         """The stages u_2 .. u_s written out: each combination of earlier stages is one
         fused expression with the tableau's constants (module doc)."""
         tableau = self.tableau
@@ -463,10 +508,10 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
                                increment(t0 + float(tableau.nodes[i]) * dt, y_stage))
             if tableau.time_weights[i] != 0.0:
                 rhs = rhs + float(tableau.time_weights[i]) * h2_dfdt
-            increments.append(w_inverse @ rhs)
+            increments.append(solve_w(rhs))
         return increments
 
-    def _scanned_stages(self, increment, t0, dt, y0_flat, h2_dfdt, w_inverse, first):
+    def _scanned_stages(self, increment, t0, dt, y0_flat, h2_dfdt, solve_w, first):
         """The stages u_2 .. u_s in one ``lax.scan`` (one copy of the vector field in the
         compiled step: shorter compiles, slower steps)."""
         tableau, dtype = self.tableau, y0_flat.dtype
@@ -475,7 +520,7 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             index, a_row, c_row, node, time_weight = coefficients
             y_stage = y0_flat + a_row @ increments
             rhs = increment(t0 + node * dt, y_stage) + c_row @ increments
-            u = w_inverse @ (rhs + time_weight * h2_dfdt)
+            u = solve_w(rhs + time_weight * h2_dfdt)
             return increments.at[index].set(u), None
 
         increments = jnp.zeros((tableau.stages, y0_flat.size), dtype).at[0].set(first)
