@@ -89,6 +89,39 @@ def test_detrend_removes_a_static_offset_only_near_0_hz():
     np.testing.assert_allclose(np.asarray(removed)[:, far], np.asarray(kept)[:, far], atol=1e-12)
 
 
+def framed_numpy_stft(signal, dt, window_s, overlap, detrend):
+    """The STFT written out in NumPy (frames, Hann window, weighted-mean removal, FFT,
+    phase moved to the window centre), as rotorjax computed it before it called
+    jax.scipy.signal.stft."""
+    n_window, hop, n_windows = frame_layout(signal.size, dt, window_s, overlap)
+    frames = signal[hop * np.arange(n_windows)[:, None] + np.arange(n_window)]
+    window = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n_window) / n_window)
+    if detrend:
+        frames = frames - (frames @ window / window.sum())[:, None]
+    spectra = np.fft.fft(frames * window, axis=1) * ((-1.0) ** np.arange(n_window) / window.sum())
+    time_s = (hop * np.arange(n_windows) + n_window // 2) * dt
+    return time_s, np.fft.fftshift(np.fft.fftfreq(n_window, dt)), np.fft.fftshift(spectra, axes=1)
+
+
+@pytest.mark.parametrize("overlap, detrend", [(0.75, True), (0.75, False), (0.3, True)])
+def test_the_library_stft_gives_the_numpy_spectrogram_to_rounding(overlap, detrend):
+    rng = np.random.default_rng(7)
+    signal = (circular(2.0, 203.3) + 0.4 * np.conj(circular(1.0, 57.1)) + (0.5 - 2.0j)
+              + 0.1 * (rng.standard_normal(TIME.size) + 1j * rng.standard_normal(TIME.size)))
+    for z in (signal, signal.real):  # a complex whirl and a real signal
+        time_s, freq, coefficients = stft(z, DT, WINDOW_S, overlap, detrend=detrend)
+        ref_time, ref_freq, ref = framed_numpy_stft(z, DT, WINDOW_S, overlap, detrend)
+        assert coefficients.shape == ref.shape
+        np.testing.assert_allclose(time_s, ref_time, rtol=1e-14)
+        np.testing.assert_allclose(freq, ref_freq, rtol=1e-14, atol=1e-10)
+        np.testing.assert_allclose(coefficients, ref, rtol=0, atol=1e-13 * np.abs(ref).max())
+    _, band, kept = stft(signal, DT, WINDOW_S, overlap, detrend=detrend, freq_max_hz=300.0)
+    inside = np.abs(ref_freq) <= 300.0
+    np.testing.assert_allclose(band, ref_freq[inside], atol=1e-10)
+    _, _, ref = framed_numpy_stft(signal, DT, WINDOW_S, overlap, detrend)
+    np.testing.assert_allclose(kept, ref[:, inside], rtol=0, atol=1e-13 * np.abs(ref).max())
+
+
 def test_frame_layout_and_window_centre_times():
     n_window, hop, n_windows = frame_layout(4096, DT, WINDOW_S, 0.75)
     assert (n_window, hop, n_windows) == (512, 128, 29)

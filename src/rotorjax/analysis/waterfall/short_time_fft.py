@@ -6,6 +6,12 @@ window, 75 % overlap. For a ramp of rate ``a`` [Hz/s] a window of ``1 / sqrt(a)`
 seconds balances the frequency resolution ``1 / T`` against the speed change ``a T``
 during the window (~57 ms at 350 Hz/s).
 
+The transform itself is ``jax.scipy.signal.stft`` (the JAX port of
+``scipy.signal.stft``: segments without boundary extension or padding, the window
+applied, one FFT per segment, the coefficients divided by the sum of the window); this
+module chooses the layout (:func:`frame_layout`), orders the frequencies, refers the
+phase to the window centre and removes each window's weighted mean.
+
 Amplitude scaling: the coefficients are divided by the sum of the window,
 ``sum(w) = N / 2`` for the periodic Hann window of ``N`` samples (the coherent gain
 0.5 of Harris 1978, "On the use of windows for harmonic analysis with the discrete
@@ -25,7 +31,9 @@ eager calls compile once per signal length and window layout.
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import jax.scipy.signal
 import numpy as np
+import scipy.signal
 from jaxtyping import Array, Complex, Float
 
 DEFAULT_OVERLAP = 0.75
@@ -73,8 +81,9 @@ def window_centres(n_samples: int, dt: float, window_s: float, overlap: float) -
 
 
 def hann(n: int) -> np.ndarray:
-    """Periodic ("DFT-even") Hann window of ``n`` samples (Harris 1978, Sec. V)."""
-    return 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(n) / n)
+    """Periodic ("DFT-even") Hann window of ``n`` samples (Harris 1978, Sec. V):
+    ``scipy.signal.get_window("hann", n)``, ``0.5 - 0.5 cos(2 pi k / n)``."""
+    return scipy.signal.get_window("hann", n)
 
 
 @eqx.filter_jit
@@ -100,20 +109,25 @@ def stft(
     symmetric in ``f``.
     """
     signal = jnp.asarray(signal)
-    n_window, hop, n_windows = frame_layout(signal.shape[0], dt, window_s, overlap)
-    starts = hop * np.arange(n_windows)
-    frames = signal[starts[:, None] + np.arange(n_window)[None, :]]
+    n_window, hop, _ = frame_layout(signal.shape[0], dt, window_s, overlap)
     window = hann(n_window)
+    freq_hz, time_s, spectra = jax.scipy.signal.stft(
+        signal, fs=1.0 / float(dt), window=window, nperseg=n_window,
+        noverlap=n_window - hop, return_onesided=False, boundary=None, padded=False,
+    )
+    spectra = spectra.T  # (n_windows, n_freq), the frequencies in FFT order
     if detrend:
-        frames = frames - (frames @ window / window.sum())[:, None]
+        # Removing the weighted mean m = X[0] of a window subtracts m times the window's
+        # own transform (scaled alike): 1 at 0 Hz, -1/2 one bin either side for Hann.
+        spectra = spectra - spectra[:, :1] * (np.fft.fft(window) / window.sum())
     # (-1)^k moves the phase reference from the first sample to the centre sample N/2.
     centre_shift = (-1.0) ** np.arange(n_window)
-    spectra = jnp.fft.fft(frames * window, axis=1) * (centre_shift / window.sum())
-    spectra = jnp.fft.fftshift(spectra, axes=1)
-    freq_hz = np.fft.fftshift(np.fft.fftfreq(n_window, float(dt)))
+    spectra = jnp.fft.fftshift(spectra * centre_shift, axes=1)
+    freq_hz = jnp.fft.fftshift(freq_hz)
     if freq_max_hz is not None:
-        keep = np.abs(freq_hz) <= _check_static("freq_max_hz", freq_max_hz)
+        limit = _check_static("freq_max_hz", freq_max_hz)
+        keep = np.flatnonzero(np.abs(np.fft.fftshift(np.fft.fftfreq(n_window, float(dt))))
+                              <= limit)
         spectra = spectra[:, keep]
         freq_hz = freq_hz[keep]
-    time_s = window_centres(signal.shape[0], dt, window_s, overlap) * float(dt)
-    return jnp.asarray(time_s), jnp.asarray(freq_hz), spectra
+    return time_s, freq_hz, spectra
