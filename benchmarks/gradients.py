@@ -26,32 +26,17 @@ import os
 import time
 
 import diffrax as dfx
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 import rotorjax as rj
+from rotorjax.analysis.window_quantity import GRADIENT_PARAMETERS
 from rotorjax.presets import passenger_car
-
-PARAMETERS = {
-    "inner viscosity": lambda m: [b.inner.viscosity for b in m.bearings],
-    "inner clearance": lambda m: [b.inner.clearance for b in m.bearings],
-    "inner length": lambda m: [b.inner.length for b in m.bearings],
-    "ring mass": lambda m: [b.ring_mass for b in m.bearings],
-    "ring inertia": lambda m: [b.ring_inertia for b in m.bearings],
-    "shaft diameter": lambda m: m.rotor.shaft.outer_diameters,
-    "unbalance": lambda m: [u.mass_radius for u in m.rotor.unbalances],
-}
 
 
 def scaled(model, log_scale):
-    for k, get in enumerate(PARAMETERS.values()):
-        old = get(model)
-        factor = jnp.exp(log_scale[k])
-        new = [v * factor for v in old] if isinstance(old, list) else old * factor
-        model = eqx.tree_at(get, model, new)
-    return model
+    return rj.scale_parameters(model, list(GRADIENT_PARAMETERS.values()), log_scale)
 
 
 def compile_and_time(programs, x, repeat):
@@ -94,7 +79,7 @@ def main():
     def forward(x):
         return quantity(x, "forward")
 
-    n = len(PARAMETERS)
+    n = len(GRADIENT_PARAMETERS)
     x0 = jnp.zeros(n)
     direction = jnp.eye(n)[0]
     programs = {
@@ -130,7 +115,7 @@ def main():
     central = np.array([(value(x0.at[k].add(step)) - value(x0.at[k].add(-step))) / (2 * step)
                         for k in range(n)])
     print(f"value {float(results['value'][0]):.6g}")
-    for k, name in enumerate(PARAMETERS):
+    for k, name in enumerate(GRADIENT_PARAMETERS):
         print(f"  d/dlog {name:<16} reverse {float(results['reverse'][0][k]):+.6e}  "
               f"forward {float(results[f'forward x{n}'][0][k]):+.6e}  "
               f"central {central[k]:+.6e}")

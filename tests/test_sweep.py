@@ -110,6 +110,30 @@ def test_set_parameters_under_jit_vmap_and_grad():
     np.testing.assert_allclose(jax.vmap(jax.grad(coefficient))(c), -2 * k / c, rtol=1e-12)
 
 
+def test_scale_parameters_scales_each_leaf_from_its_own_value_under_jit_and_grad():
+    model = passenger_car()
+    paths = ["rotor.outer_diameters", "bearings.ring_mass", "rotor.unbalances[1].mass_radius"]
+    log_scale = jnp.log(jnp.array([1.1, 0.5, 3.0]))
+    new = rj.scale_parameters(model, paths, log_scale)
+    np.testing.assert_allclose(new.rotor.shaft.outer_diameters,
+                               1.1 * np.asarray(model.rotor.shaft.outer_diameters), rtol=1e-14)
+    for old, scaled in zip(model.bearings, new.bearings):
+        assert float(scaled.ring_mass) == pytest.approx(0.5 * float(old.ring_mass), rel=1e-15)
+        assert float(scaled.inner.clearance) == float(old.inner.clearance)  # not named
+    unbalances = zip(model.rotor.unbalances, new.rotor.unbalances)
+    assert [float(b.mass_radius) / float(a.mass_radius) for a, b in unbalances] == \
+        pytest.approx([1.0, 3.0], rel=1e-14)
+
+    def ring_mass(x):  # d/dx of m exp(x) is m exp(x)
+        return rj.scale_parameters(model, ["bearings[0].ring_mass"], x[None]).bearings[0].ring_mass
+
+    x = jnp.array([0.0, 0.2])
+    np.testing.assert_allclose(jax.jit(jax.vmap(jax.grad(ring_mass)))(x),
+                               float(model.bearings[0].ring_mass) * np.exp(x), rtol=1e-12)
+    with pytest.raises(ValueError, match="log_scale"):
+        rj.scale_parameters(model, paths, [0.0, 0.0])
+
+
 def test_grid_is_the_product_and_points_are_rows():
     from rotorjax.io.sweeps import parameter_values
 

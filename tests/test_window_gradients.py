@@ -7,7 +7,6 @@ constant 300 Hz, all seven parameters in one vector of log scale factors: three
 compiled programs in all (the batched values, the forward and the reverse pass).
 """
 
-import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -15,29 +14,16 @@ import pytest
 from test_runup import small_turbocharger
 
 import rotorjax as rj
+from rotorjax.analysis.window_quantity import GRADIENT_PARAMETERS
 
-PARAMETERS = {  # every bearing / unbalance scaled together
-    "inner viscosity": lambda m: [b.inner.viscosity for b in m.bearings],
-    "inner clearance": lambda m: [b.inner.clearance for b in m.bearings],
-    "inner length": lambda m: [b.inner.length for b in m.bearings],
-    "ring mass": lambda m: [b.ring_mass for b in m.bearings],
-    "ring inertia": lambda m: [b.ring_inertia for b in m.bearings],
-    "shaft diameter": lambda m: m.rotor.shaft.outer_diameters,
-    "unbalance": lambda m: [u.mass_radius for u in m.rotor.unbalances],
-}
+PARAMETERS = list(GRADIENT_PARAMETERS.values())  # every bearing / unbalance together
 BASE = small_turbocharger(unbalance=2e-7, wheel_masses=(0.1, 0.03))
 STEP = 1e-4  # central differences in log scale
 
 
 def scaled_model(log_scale):
     """BASE with parameter k multiplied by exp(log_scale[k])."""
-    model = BASE
-    for k, get in enumerate(PARAMETERS.values()):
-        old = get(model)
-        factor = jnp.exp(log_scale[k])
-        new = [v * factor for v in old] if isinstance(old, list) else old * factor
-        model = eqx.tree_at(get, model, new)
-    return model
+    return rj.scale_parameters(BASE, PARAMETERS, log_scale)
 
 
 def quantity(log_scale, adjoint="reverse"):

@@ -48,6 +48,7 @@ from rotorjax.model.housing_frame import (  # noqa: E402
 )
 from rotorjax.model.parameter_paths import ParameterPathError as ParameterPathError  # noqa: E402
 from rotorjax.model.parameter_paths import parameter_paths as parameter_paths  # noqa: E402
+from rotorjax.model.parameter_paths import scale_parameters as scale_parameters  # noqa: E402
 from rotorjax.model.parameter_paths import set_parameters as set_parameters  # noqa: E402
 
 # --- Reduction and modal analysis ---

@@ -53,6 +53,20 @@ partial derivatives by zero: NaN. A small first step keeps every stage finite.""
 ADJOINTS = {"reverse": dfx.RecursiveCheckpointAdjoint, "forward": dfx.ForwardMode}
 """``adjoint`` names: reverse mode for ``jax.grad``, forward mode for ``jax.jvp``."""
 
+GRADIENT_PARAMETERS = {
+    "inner viscosity": "bearings.inner.viscosity",
+    "inner clearance": "bearings.inner.clearance",
+    "inner length": "bearings.inner.length",
+    "ring mass": "bearings.ring_mass",
+    "ring inertia": "bearings.ring_inertia",
+    "shaft diameter": "rotor.outer_diameters",
+    "unbalance": "rotor.unbalances.mass_radius",
+}
+"""The seven film, ring and rotor parameters whose derivatives docs/gradients.md measures
+(benchmarks/gradients.py) and tests/test_window_gradients.py checks: name -> parameter
+path (:mod:`rotorjax.model.parameter_paths`), index-free, so every bearing, shaft element
+and unbalance is scaled together (:func:`rotorjax.scale_parameters`)."""
+
 
 def rms(values):
     """``sqrt(mean(values^2))`` over all entries."""

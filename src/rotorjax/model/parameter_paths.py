@@ -9,8 +9,9 @@ Only float leaves are parameters; node numbers, ``n_modes`` and names are struct
 
 :func:`parameter_paths` lists the paths a model has; :func:`resolve` turns a path into
 the leaves it sets (a :class:`ParameterPathError` names a bad path and the nearest
-valid ones); :func:`set_parameters` returns the model with new values, jit-, vmap- and
-grad-able in the values (``eqx.tree_at``, no constructor runs).
+valid ones); :func:`set_parameters` returns the model with new values and
+:func:`scale_parameters` the model with its values scaled, jit-, vmap- and grad-able in
+the values (``eqx.tree_at``, no constructor runs).
 """
 
 import difflib
@@ -215,6 +216,41 @@ def set_parameters(model, paths, values):
             return jnp.broadcast_to(update, old.shape).astype(old.dtype)
         index = np.array([e for e, _ in update])
         return old.at[index].set(jnp.stack([v for _, v in update]))
+
+    return eqx.tree_at(lambda m: [_get(m, key) for key in steps], model,
+                       [replacement(key) for key in steps])
+
+
+def scale_parameters(model, paths, log_scale):
+    """``model`` with every leaf that ``paths[j]`` names multiplied by ``exp(log_scale[j])``.
+
+    An index-free path scales every item of its list by the same factor, each from its
+    own value (:func:`set_parameters` would set them all to one value): e.g.
+    ``rotor.outer_diameters`` scales the whole shaft. Works on traced ``log_scale`` (jit,
+    vmap, grad) like :func:`set_parameters`; ``log_scale`` has one entry per path.
+    """
+    resolved = resolve_all(model, paths)
+    log_scale = jnp.asarray(log_scale, dtype=float)
+    if log_scale.shape != (len(paths),):
+        raise ValueError(f"log_scale: shape {log_scale.shape}, expected ({len(paths)},) (one "
+                         "per path)")
+    factors = jnp.exp(log_scale)
+    by_array = {}  # steps -> (scalar factor) or [(element, factor), ...]
+    for j, leaves in enumerate(resolved):
+        for leaf in leaves:
+            if leaf.element is None:
+                by_array[leaf.steps] = factors[j]
+            else:
+                by_array.setdefault(leaf.steps, []).append((leaf.element, factors[j]))
+    steps = list(by_array)
+
+    def replacement(key):
+        old = jnp.asarray(_get(model, key), dtype=float)
+        factor = by_array[key]
+        if isinstance(factor, list):
+            index = np.array([e for e, _ in factor])
+            factor = jnp.ones(old.shape).at[index].set(jnp.stack([f for _, f in factor]))
+        return (old * factor).astype(old.dtype)
 
     return eqx.tree_at(lambda m: [_get(m, key) for key in steps], model,
                        [replacement(key) for key in steps])
