@@ -10,10 +10,10 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from shared_models import small_turbocharger
 
 import rotorjax as rj
 from rotorjax.dynamics.system import build_system
-from shared_models import small_turbocharger
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
 
