@@ -65,8 +65,17 @@ def test_flexible_housing_deflects_quasi_statically_under_the_shell_forces(housi
 def test_coupling_needs_a_housing():
     with pytest.raises(ValueError, match="needs a model with a housing"):
         rj.build_system(small_turbocharger(), coupling="coupled")
-    with pytest.raises(ValueError, match="coupling must be"):
-        rj.build_system(small_turbocharger(), coupling="decoupled")
+    with pytest.raises(ValueError, match="coupling: choose from rigid, decoupled, coupled"):
+        rj.build_system(small_turbocharger(), coupling="loose")
+
+
+def test_a_decoupled_system_is_the_rigid_shell_one(housing):
+    """Decoupled = the rigid-shell dynamics (its housing is driven afterwards): the
+    housing of the model is no state, as with rigid."""
+    model = _with_housing(housing)
+    for coupling in ("decoupled", rj.Coupling.DECOUPLED, rj.Coupling.RIGID):
+        assert rj.build_system(model, coupling).layout.n_housing == 0
+    assert rj.build_system(model, rj.Coupling.COUPLED).layout.n_housing == housing.M.shape[0]
 
 
 def test_coupled_system_state_includes_the_housing_modes(housing):

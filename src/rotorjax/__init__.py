@@ -91,6 +91,7 @@ from rotorjax.dynamics.speed import AbstractSpeedProfile as AbstractSpeedProfile
 from rotorjax.dynamics.speed import ConstantSpeed as ConstantSpeed  # noqa: E402
 from rotorjax.dynamics.speed import LinearRamp as LinearRamp  # noqa: E402
 from rotorjax.dynamics.speed import TabulatedSpeed as TabulatedSpeed  # noqa: E402
+from rotorjax.dynamics.coupling import Coupling as Coupling  # noqa: E402
 from rotorjax.dynamics.system import RunUpSystem as RunUpSystem  # noqa: E402
 from rotorjax.dynamics.system import build_system as build_system  # noqa: E402
 from rotorjax.io.results import RunUpResult as RunUpResult  # noqa: E402
@@ -100,6 +101,7 @@ from rotorjax.io.sweeps import SweepResult as SweepResult  # noqa: E402
 from rotorjax.io.sweeps import sweep as sweep  # noqa: E402
 
 # --- Analysis of run-ups: waterfalls, Sub 1/2/3, order tracks, resonances, audio ---
+from rotorjax.analysis.regimes import Regime as Regime  # noqa: E402
 from rotorjax.analysis.subsync import SubsyncResult as SubsyncResult  # noqa: E402
 from rotorjax.analysis.subsync import (  # noqa: E402
     classify_subsynchronous as classify_subsynchronous,

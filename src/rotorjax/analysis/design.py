@@ -50,8 +50,8 @@ import optax
 from jaxtyping import Array, Float, Int
 from tqdm.auto import tqdm
 
+from rotorjax.analysis.regimes import Regime, parse_regimes
 from rotorjax.analysis.resonance import shell_waterfall
-from rotorjax.analysis.subsync import REGIMES
 from rotorjax.linalg.eigen import undamped_modes
 from rotorjax.model.housing import label_mode_shapes, most_similar_modes
 from rotorjax.model.housing_frame import (
@@ -89,9 +89,12 @@ DEFAULT_BOUNDS = (0.5, 2.0)
 
 # --- the band ---------------------------------------------------------------------------
 
-def excitation_band(subsync, regimes=("sub2",), *, percentiles=(0.0, 100.0)
+def excitation_band(subsync, regimes=(Regime.SUB2,), *, percentiles=(0.0, 100.0)
                     ) -> tuple[float, float]:
     """``(low, high)`` [Hz]: the span of the whirl frequencies of ``regimes`` in a run-up.
+
+    ``regimes``: one :class:`rotorjax.Regime` or several (or their names, ``"sub2"`` or
+    ``"Sub 2"``).
 
     ``subsync``: a :class:`rotorjax.SubsyncResult` (or anything with ``freq_hz`` of shape
     ``(3, n_windows)`` in Sub 1/2/3 order, NaN where a regime is absent). Each regime's
@@ -104,10 +107,8 @@ def excitation_band(subsync, regimes=("sub2",), *, percentiles=(0.0, 100.0)
     if not 0.0 <= low_pct < high_pct <= 100.0:
         raise ValueError(f"percentiles: need 0 <= low < high <= 100, got {percentiles}")
     edges = []
-    for regime in regimes:
-        if regime not in REGIMES:
-            raise ValueError(f"regimes: {regime!r}, expected some of {REGIMES}")
-        freq = np.asarray(subsync.freq_hz, dtype=float)[REGIMES.index(regime)]
+    for regime in parse_regimes(regimes):
+        freq = np.asarray(subsync.freq_hz, dtype=float)[regime.row]
         freq = freq[np.isfinite(freq)]
         if freq.size == 0:
             raise ValueError(f"excitation_band: the run-up has no {regime} whirl")
@@ -121,7 +122,7 @@ def sub2_band(subsync, *, percentiles=(0.0, 100.0)) -> tuple[float, float]:
 
     :func:`excitation_band` of Sub 2 alone (see there for ``subsync`` and ``percentiles``).
     """
-    return excitation_band(subsync, ("sub2",), percentiles=percentiles)
+    return excitation_band(subsync, (Regime.SUB2,), percentiles=percentiles)
 
 
 def _widened_log_edges(band, margin_hz):
@@ -436,7 +437,7 @@ def optimise_housing(params: HousingFrameParams, band, *, names=DESIGN_PARAMETER
 
 # --- the check by re-simulation ---------------------------------------------------------
 
-def line_amplitude(response, subsync, regime="sub2", *, bearing="compressor", axis="x",
+def line_amplitude(response, subsync, regime=Regime.SUB2, *, bearing="compressor", axis="x",
                    window_s=None):
     """``(speed_hz, amplitude)``: the shell motion [C_o] at a whirl regime's frequency.
 
@@ -451,10 +452,8 @@ def line_amplitude(response, subsync, regime="sub2", *, bearing="compressor", ax
     """
     if response.speed_hz is None:
         raise ValueError("line_amplitude: the response has no speed_hz")
-    if regime not in REGIMES:
-        raise ValueError(f"regime: {regime!r}, expected one of {REGIMES}")
+    row = Regime.parse(regime).row
     waterfall = shell_waterfall(response, bearing, axis, window_s)
-    row = REGIMES.index(regime)
     track_time = np.asarray(subsync.time_s, dtype=float)
     nearest = np.rint(np.interp(np.asarray(waterfall.time_s), track_time,
                                 np.arange(track_time.size))).astype(int)

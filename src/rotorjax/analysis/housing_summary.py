@@ -12,6 +12,7 @@ import numpy as np
 
 from rotorjax.analysis.resonance import find_housing_resonances
 from rotorjax.analysis.waterfall import as_dataset
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.housing_response import HousingResponse, housing_response
 from rotorjax.model.housing import label_housing_modes
 from rotorjax.reduction.modal import modal_analysis
@@ -44,19 +45,21 @@ def coupled_housing_response(result) -> HousingResponse:
     )
 
 
-def housing_analysis(result, housing, reduced_housing, subsync, coupling: str):
+def housing_analysis(result, housing, reduced_housing, subsync, coupling: Coupling | str):
     """Housing response, mode labels and resonance peaks of a run-up.
 
-    ``coupling="decoupled"``: drive ``reduced_housing`` with the recorded shell forces
-    of a rigid-shell ``result``; ``"coupled"``: read the shell motion of a coupled
-    ``result``. Returns ``(response, labels, resonances)``.
+    ``coupling`` (a :class:`rotorjax.Coupling` or its name) ``"decoupled"``: drive
+    ``reduced_housing`` with the recorded shell forces of a rigid-shell ``result``;
+    ``"coupled"``: read the shell motion of a coupled ``result``. Returns
+    ``(response, labels, resonances)``.
     """
-    if coupling == "decoupled":
+    coupling = Coupling.parse(coupling)
+    if coupling is Coupling.DECOUPLED:
         response = decoupled_housing_response(reduced_housing, result)
-    elif coupling == "coupled":
+    elif coupling is Coupling.COUPLED:
         response = coupled_housing_response(result)
     else:
-        raise ValueError(f"coupling must be 'decoupled' or 'coupled', got {coupling!r}")
+        raise ValueError(f"coupling must be 'decoupled' or 'coupled', got {coupling.value!r}")
     labels = label_housing_modes(housing, modal_analysis(housing))
     resonances = find_housing_resonances(response, labels, subsync_tracks=subsync)
     return response, labels, resonances

@@ -25,10 +25,11 @@ Numpy code over finished results (not jit-able), like :mod:`rotorjax.analysis.su
 import equinox as eqx
 import numpy as np
 
-from rotorjax.analysis.subsync import DEFAULT_THRESHOLD, REGIMES, classify_subsynchronous
+from rotorjax.analysis.regimes import Regime
+from rotorjax.analysis.subsync import DEFAULT_THRESHOLD, classify_subsynchronous
 from rotorjax.analysis.waterfall import as_dataset, default_window_s
 
-INNER_REGIMES = ("sub1", "sub2")
+INNER_REGIMES = (Regime.SUB1, Regime.SUB2)
 """The inner-film whirls (conical and cylindrical)."""
 TABLE_HEADER = ["| rotor speed | ring speed ratio | mean inner ecc. | mean outer ecc. | "
                 "inner-film whirl | its amplitude / C_i |", "| --- | --- | --- | --- | --- | --- |"]
@@ -105,7 +106,7 @@ def operating_points(data, speeds_hz, *, bearing: str | None = None,
         window_s = default_window_s(time_s, speed_hz)
     window_s = float(window_s)
     sub = classify_subsynchronous(data, window_s=window_s, bearings=pair, threshold=threshold)
-    rows = [REGIMES.index(r) for r in INNER_REGIMES]
+    rows = [r.row for r in INNER_REGIMES]
     inner_present = sub.present[rows].any(axis=0)
     whirl_freq = np.where(sub.present[rows[0]], sub.freq_hz[rows[0]], sub.freq_hz[rows[1]])
     whirl_amp = np.where(sub.present[rows[0]], sub.amplitude[rows[0]], sub.amplitude[rows[1]])

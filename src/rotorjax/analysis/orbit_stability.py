@@ -70,6 +70,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Bool, Complex, Float, Int
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.rosenbrock import Rodas5P
 from rotorjax.dynamics.speed import ConstantSpeed
 from rotorjax.dynamics.system import OMEGA_REF, RunUpSystem, build_system
@@ -428,7 +429,7 @@ def synchronous_orbit(system: RunUpSystem, speed_hz, y_guess=None, monodromy_gue
 # -- the threshold ------------------------------------------------------------------
 
 
-def _as_system(model, coupling: str) -> RunUpSystem:
+def _as_system(model, coupling: Coupling | str) -> RunUpSystem:
     return model if isinstance(model, RunUpSystem) else build_system(model, coupling)
 
 
@@ -502,7 +503,7 @@ def synchronous_stability_threshold(
     *,
     n_grid: int = 8,
     xtol_hz: float = 0.1,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     settings: OrbitSettings | None = None,
 ) -> StabilityThreshold:
     """The lowest speed in ``speed_range_hz`` where max |mu| of the synchronous orbit

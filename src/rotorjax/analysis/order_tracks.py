@@ -23,7 +23,8 @@ Discrete post-processing of finished results (numpy around the jit-able waterfal
 import equinox as eqx
 import numpy as np
 
-from rotorjax.analysis.subsync import REGIMES, classify_subsynchronous
+from rotorjax.analysis.regimes import REGIMES, Regime
+from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.analysis.waterfall import (
     DEFAULT_OVERLAP,
     as_dataset,
@@ -33,7 +34,9 @@ from rotorjax.analysis.waterfall import (
     waterfall,
 )
 
-LINES = ("1x", "Sub 1", "Sub 2", "Sub 3")
+SYNCHRONOUS = "1x"
+LINES = (SYNCHRONOUS, *(r.label for r in REGIMES))
+"""The excitation lines: 1x, then each regime's ``Regime.label`` (``"Sub 1"``, ...)."""
 SIGNIFICANT_DIGITS = 5
 """Digits kept in summary.json (the interpolated peak is good to ~1e-3 between bins)."""
 
@@ -58,10 +61,16 @@ class OrderTracks(eqx.Module):
     channels: tuple[str, ...] = eqx.field(static=True)
     lines: tuple[str, ...] = eqx.field(static=True, default=LINES)
 
-    def track(self, channel: str, line: str) -> np.ndarray:
-        """Amplitude of ``line`` in ``channel`` over the windows."""
+    def track(self, channel: str, line: Regime | str) -> np.ndarray:
+        """Amplitude of ``line`` in ``channel`` over the windows (``line``: ``"1x"``, a
+        :class:`rotorjax.Regime` or either spelling of its name)."""
         if channel not in self.channels:
             raise ValueError(f"channel: {channel!r}; known: {list(self.channels)}")
+        if line not in self.lines:
+            try:
+                line = Regime.parse(line, "line").label
+            except ValueError:
+                pass  # the error below lists the known lines
         if line not in self.lines:
             raise ValueError(f"line: {line!r}; known: {list(self.lines)}")
         return self.amplitude[self.channels.index(channel), self.lines.index(line)]
@@ -151,7 +160,6 @@ def order_tracks(
                                       freq_max_hz=freq_max_hz)
             channels.append(label)
             amplitudes.append(line_amplitudes(result, line_hz, real_signal=True))
-    assert len(REGIMES) + 1 == len(LINES)
     return OrderTracks(
         speed_hz=window_speed,
         time_s=window_time,

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.signal
 from jaxtyping import Array, Float
 
+from rotorjax.analysis.regimes import REGIMES
 from rotorjax.analysis.waterfall import (
     DEFAULT_OVERLAP,
     default_window_s,
@@ -37,7 +38,8 @@ DEFAULT_MIN_PROMINENCE = 0.1  # of the largest dominant-line amplitude
 DEFAULT_ORDER_TOLERANCE = 0.04  # relative frequency mismatch to call a line 1x or Sub n
 DEFAULT_MODE_TOLERANCE = 0.05  # a tracked line resonates within this of an eigenfrequency
 DEFAULT_LINE_FLOOR = 0.02  # of the largest dominant-line amplitude: below, a line is noise
-SUBSYNC_NAMES = ("Sub 1", "Sub 2", "Sub 3")
+SUBSYNC_NAMES = tuple(r.label for r in REGIMES)
+"""The order names of the sub-synchronous tracks of a classification: ``Regime.label``."""
 
 
 class HousingResonances(eqx.Module):

@@ -46,18 +46,23 @@ import numpy as np
 import optimistix as optx
 from jaxtyping import Array, Complex, Float
 
+from rotorjax.analysis.regimes import REGIMES, Regime
 from rotorjax.analysis.system_equilibrium import (
     SystemEquilibrium,
     autonomous_field,
     system_equilibrium,
 )
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.film_bank import KERNEL_INPUTS
 from rotorjax.dynamics.system import RunUpSystem, build_system
 
 _TWO_PI = 2.0 * np.pi
 CONICAL_PHASE_DEG = 90.0
 """Journal phase difference above which a mode counts as conical (as in a run-up)."""
-REGIME_NAMES = {0: "other", 1: "sub1", 2: "sub2", 3: "sub3"}
+OTHER = "other"
+"""The regime name of a mode that is none of Sub 1/2/3 (code 0)."""
+REGIME_NAMES = {0: OTHER, **{r.code: r for r in REGIMES}}
+"""Regime code -> name: ``"other"`` or the :class:`rotorjax.Regime` (equal to ``"sub1"``, ...)."""
 
 
 class LinearStability(eqx.Module):
@@ -94,7 +99,8 @@ class LinearStability(eqx.Module):
         """Regime code per eigenvalue (1, 2, 3: Sub 1, 2, 3; 0 otherwise)."""
         inner = self.inner_fraction > 0.5
         conical = self.phase_deg > CONICAL_PHASE_DEG
-        return jnp.where(inner, jnp.where(conical, 1, 2), jnp.where(conical, 3, 0))
+        sub1, sub2, sub3 = (r.code for r in REGIMES)
+        return jnp.where(inner, jnp.where(conical, sub1, sub2), jnp.where(conical, sub3, 0))
 
 
 def film_amplitudes(system: RunUpSystem, v):
@@ -183,14 +189,15 @@ class HopfPoint:
     """One crossing of the imaginary axis by a complex pair at ``speed_hz``.
 
     ``frequency_hz`` (the whirl there), ``whirl_ratio`` (frequency / speed),
-    ``regime`` ("sub1", "sub2", "sub3", "other"), ``forward`` (whirl direction),
+    ``regime`` (a :class:`rotorjax.Regime`, equal to "sub1", "sub2" or "sub3", or
+    "other"), ``forward`` (whirl direction),
     ``destabilising`` (the pair enters the right half plane with rising speed),
     ``inner_fraction``, ``phase_deg``: the labels of the module docstring.
     """
 
     speed_hz: float
     frequency_hz: float
-    regime: str
+    regime: Regime | str
     forward: bool
     destabilising: bool
     inner_fraction: float
@@ -225,14 +232,16 @@ class StabilityMap:
     def regime(self) -> np.ndarray:
         inner = self.inner_fraction > 0.5
         conical = self.phase_deg > CONICAL_PHASE_DEG
-        return np.where(inner, np.where(conical, 1, 2), np.where(conical, 3, 0))
+        sub1, sub2, sub3 = (r.code for r in REGIMES)
+        return np.where(inner, np.where(conical, sub1, sub2), np.where(conical, sub3, 0))
 
-    def unstable(self, regime: str | None = None) -> np.ndarray:
-        """(n,) bool: an oscillatory forward mode (of ``regime``, if given) grows."""
+    def unstable(self, regime: Regime | str | None = None) -> np.ndarray:
+        """(n,) bool: an oscillatory forward mode (of ``regime``, if given: a Regime,
+        either spelling of its name, or ``"other"``) grows."""
         lam = self.eigenvalues
         mask = (lam.real > 0) & (lam.imag > 0) & (self.forward_fraction > 0.5)
         if regime is not None:
-            code = {v: k for k, v in REGIME_NAMES.items()}[regime]
+            code = 0 if regime == OTHER else Regime.parse(regime).code
             mask &= self.regime == code
         return mask.any(axis=1)
 
@@ -292,7 +301,7 @@ def stability_map(model, speeds_hz=None, *, speed_range_hz=(5.0, 3500.0), n_spee
     itself (a search over compiled solves); the result is plain numpy.
     """
     start = time.perf_counter()
-    system = model if isinstance(model, RunUpSystem) else build_system(model, "rigid")
+    system = model if isinstance(model, RunUpSystem) else build_system(model, Coupling.RIGID)
     if speeds_hz is None:
         low, high = (float(s) for s in speed_range_hz)
         if not 0 < low < high:

@@ -32,6 +32,7 @@ import equinox as eqx
 import numpy as np
 import scipy.ndimage
 
+from rotorjax.analysis.regimes import REGIMES, Regime
 from rotorjax.analysis.waterfall import (
     DEFAULT_OVERLAP,
     as_dataset,
@@ -40,7 +41,6 @@ from rotorjax.analysis.waterfall import (
     waterfall,
 )
 
-REGIMES = ("sub1", "sub2", "sub3")
 INNER_BAND = (0.25, 0.8)
 """Inner-film whirl band, x rotor speed: near (Omega + w_R) / 2 (docs/physics.md)."""
 OUTER_BAND = (0.04, 0.22)
@@ -49,7 +49,8 @@ CONICAL_PHASE_DEG = 90.0
 DEFAULT_THRESHOLD = 0.05
 DEFAULT_MIN_WINDOWS = 4
 DEFAULT_MAX_GAP_WINDOWS = 1
-REGIME_OF = {("conical", "inner"): 1, ("cylindrical", "inner"): 2, ("conical", "outer"): 3}
+REGIME_OF = {("conical", "inner"): Regime.SUB1.code, ("cylindrical", "inner"): Regime.SUB2.code,
+             ("conical", "outer"): Regime.SUB3.code}
 """Regime code (1, 2, 3 for Sub 1, 2, 3; 0 none) of each (mode shape, film)."""
 
 
@@ -74,9 +75,11 @@ class SubsyncResult(eqx.Module):
     """Sub 1 / 2 / 3 over the windows of a run-up.
 
     ``present[r]``, ``freq_hz[r]``, ``amplitude[r]`` for regime ``r`` in
-    :data:`REGIMES` order: presence after the persistence filter, and the measured
-    whirl frequency [Hz] and amplitude (units of the deciding film's clearance) where
-    the regime was detected in a persistent run, NaN elsewhere (also in bridged gaps).
+    :data:`REGIMES` order (row ``Regime.row``): presence after the persistence filter,
+    and the measured whirl frequency [Hz] and amplitude (units of the deciding film's
+    clearance) where the regime was detected in a persistent run, NaN elsewhere (also
+    in bridged gaps). The methods take a :class:`rotorjax.Regime` or either spelling
+    of its name (``"sub2"`` or ``"Sub 2"``).
     """
 
     time_s: np.ndarray
@@ -87,22 +90,20 @@ class SubsyncResult(eqx.Module):
     inner_band: BandClassification
     outer_band: BandClassification
 
-    def _row(self, regime: str) -> int:
-        if regime not in REGIMES:
-            raise ValueError(f"regime: {regime!r}, expected one of {REGIMES}")
-        return REGIMES.index(regime)
+    def _row(self, regime: Regime | str) -> int:
+        return Regime.parse(regime).row
 
-    def intervals(self, regime: str) -> list[tuple[float, float]]:
+    def intervals(self, regime: Regime | str) -> list[tuple[float, float]]:
         """(onset, offset) rotor speeds [Hz] of each persistent run of ``regime``."""
         runs = _runs(self.present[self._row(regime)])
         return [(float(self.speed_hz[a]), float(self.speed_hz[b])) for a, b in runs]
 
-    def onset_hz(self, regime: str) -> float | None:
+    def onset_hz(self, regime: Regime | str) -> float | None:
         """Rotor speed of the first window of the first persistent run (None if absent)."""
         runs = self.intervals(regime)
         return runs[0][0] if runs else None
 
-    def offset_hz(self, regime: str) -> float | None:
+    def offset_hz(self, regime: Regime | str) -> float | None:
         """Rotor speed of the last window of the last persistent run (None if absent)."""
         runs = self.intervals(regime)
         return runs[-1][1] if runs else None
@@ -110,7 +111,7 @@ class SubsyncResult(eqx.Module):
     @property
     def sub1_onset_hz(self) -> float | None:
         """Speed where Sub 1 is fully developed: start of its first persistent run."""
-        return self.onset_hz("sub1")
+        return self.onset_hz(Regime.SUB1)
 
     @property
     def sub1_to_sub2_hz(self) -> float | None:
@@ -118,15 +119,15 @@ class SubsyncResult(eqx.Module):
         sub1 = self.sub1_onset_hz
         if sub1 is None:
             return None
-        later = [onset for onset, _ in self.intervals("sub2") if onset > sub1]
+        later = [onset for onset, _ in self.intervals(Regime.SUB2) if onset > sub1]
         return later[0] if later else None
 
     @property
     def sub3_onset_hz(self) -> float | None:
         """Start of the first persistent Sub 3 run (the Sub 2/3 mixed mode)."""
-        return self.onset_hz("sub3")
+        return self.onset_hz(Regime.SUB3)
 
-    def frequency_at(self, regime: str, speed_hz: float) -> float | None:
+    def frequency_at(self, regime: Regime | str, speed_hz: float) -> float | None:
         """Whirl frequency [Hz] of ``regime`` at rotor speed ``speed_hz``.
 
         Linear interpolation over the detected windows of the persistent run that
@@ -256,8 +257,8 @@ def classify_subsynchronous(
     present = np.zeros((len(REGIMES), n_windows), dtype=bool)
     freq_hz = np.full((len(REGIMES), n_windows), np.nan)
     amplitude = np.full((len(REGIMES), n_windows), np.nan)
-    for row in range(len(REGIMES)):
-        code = row + 1
+    for regime in REGIMES:
+        row, code = regime.row, regime.code
         hits = [band.regime == code for band in bands]
         stronger_inner = bands[0].amplitude >= bands[1].amplitude
         use_inner = hits[0] & (stronger_inner | ~hits[1])

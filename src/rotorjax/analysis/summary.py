@@ -3,8 +3,10 @@
 import numpy as np
 
 from rotorjax._version import __version__
+from rotorjax.analysis.regimes import Regime
 from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.analysis.waterfall import as_dataset
+from rotorjax.dynamics.coupling import Coupling
 
 # Rotor speeds [Hz] at which the paper quotes the Sub 2 whirl frequency (docs/targets.md).
 SUB2_REPORT_SPEEDS_HZ = (630.0, 2170.0)
@@ -44,7 +46,7 @@ def threshold_summary(threshold) -> dict:
     return {"sub1_threshold": None if threshold is None else threshold.as_dict()}
 
 
-def synchronous_threshold_for_summary(model, speed_max_hz, coupling="rigid"):
+def synchronous_threshold_for_summary(model, speed_max_hz, coupling=Coupling.RIGID):
     """The synchronous orbit's stability threshold over THRESHOLD_LOW_HZ .. ``speed_max_hz``
     (:func:`rotorjax.analysis.orbit_stability.synchronous_stability_threshold`, default
     settings: 8 grid speeds, Brent to 0.1 Hz); ``threshold_summary`` of it."""
@@ -70,7 +72,7 @@ def runup_summary(result, subsync=None, threshold=None) -> dict:
     speed = data["speed_hz"].values
 
     def freq(speed_hz):
-        return subsync.frequency_at("sub2", speed_hz) if speed.max() >= speed_hz else None
+        return subsync.frequency_at(Regime.SUB2, speed_hz) if speed.max() >= speed_hz else None
 
     summary = {
         "rotorjax_version": __version__,

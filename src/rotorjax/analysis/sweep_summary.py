@@ -14,9 +14,13 @@ import numpy as np
 import xarray as xr
 
 from rotorjax._version import __version__
-from rotorjax.analysis.subsync import REGIMES, classify_subsynchronous
+from rotorjax.analysis.regimes import REGIMES, Regime
+from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.analysis.summary import runup_summary
 from rotorjax.analysis.waterfall import as_dataset
+
+SUB2_FREQ = "sub2_freq_hz"
+"""The stability map's variable of the Sub 2 whirl frequency, next to the regimes'."""
 
 
 def _bearing_pair(data) -> tuple[str, str]:
@@ -38,14 +42,14 @@ def member_summary(result, parameters: dict):
     try:
         subsync = classify_subsynchronous(data, bearings=_bearing_pair(data))
         summary = runup_summary(result, subsync)
-        sub2 = subsync.freq_hz[REGIMES.index("sub2")]
+        sub2 = subsync.freq_hz[Regime.SUB2.row]
         found = np.isfinite(sub2)
         summary["sub2_band_hz"] = ([float(sub2[found].min()), float(sub2[found].max())]
                                    if found.any() else None)
         regimes = {"speed_hz": np.asarray(subsync.speed_hz),
-                   **{r: np.asarray(subsync.present[k], dtype=float)
-                      for k, r in enumerate(REGIMES)},
-                   "sub2_freq_hz": np.asarray(sub2)}
+                   **{r.value: np.asarray(subsync.present[r.row], dtype=float)
+                      for r in REGIMES},
+                   SUB2_FREQ: np.asarray(sub2)}
     except Exception as error:  # noqa: BLE001 -- a run too short or broken to analyse
         speed = data["speed_hz"].values
         summary = {"rotorjax_version": __version__, "status": result.status,
@@ -71,7 +75,7 @@ def stability_dataset(regimes, paths, values) -> xr.Dataset:
     """
     found = [r for r in regimes if r is not None]
     speed = max((r["speed_hz"] for r in found), key=len) if found else np.zeros(0)
-    names = (*REGIMES, "sub2_freq_hz")
+    names = (*(r.value for r in REGIMES), SUB2_FREQ)
     out = {name: np.full((len(regimes), len(speed)), np.nan) for name in names}
     for i, r in enumerate(regimes):
         if r is None or not len(r["speed_hz"]):

@@ -52,6 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 import optimistix as optx
 
+from rotorjax.analysis.regimes import REGIMES, parse_regimes
 from rotorjax.analysis.stability_map import (
     StabilityMap,
     film_amplitudes,
@@ -59,6 +60,7 @@ from rotorjax.analysis.stability_map import (
     stability_map,
 )
 from rotorjax.analysis.system_equilibrium import autonomous_field
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.system import OMEGA_REF, RunUpSystem, build_system
 
 _TWO_PI = 2.0 * np.pi
@@ -368,13 +370,15 @@ def continue_branch(system: RunUpSystem, hopf, *, compiled=None, first_amplitude
 
 
 def whirl_branches(model, *, speed_range_hz=(5.0, 3500.0), n_speeds: int = 96,
-                   regimes=("sub1", "sub2", "sub3"), step: float = 0.05,
+                   regimes=REGIMES, step: float = 0.05,
                    max_points: int = 200, stability: bool = True) -> WhirlBranches:
     """The forward-whirl limit-cycle branches of ``model`` (Turbocharger, rigid shells, or
     its RunUpSystem): the stability map over ``speed_range_hz``, then a branch from each
-    destabilising forward Hopf point of the given ``regimes`` (module docstring)."""
+    destabilising forward Hopf point of the given ``regimes`` (rotorjax.Regime, or their
+    names in either spelling; module docstring)."""
+    regimes = parse_regimes(regimes)
     start = time.perf_counter()
-    system = model if isinstance(model, RunUpSystem) else build_system(model, "rigid")
+    system = model if isinstance(model, RunUpSystem) else build_system(model, Coupling.RIGID)
     smap = stability_map(system, speed_range_hz=speed_range_hz, n_speeds=n_speeds)
     compiled = _Compiled(system)
     branches = []

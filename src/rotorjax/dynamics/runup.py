@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import (
     CONTINUABLE,
     STOPPED,
@@ -121,15 +122,17 @@ def run_meta(model, profile, settings, coupling, t_end, system=None) -> RunMeta:
     displacement of each scaled reduced coordinate (``RunUpSystem.rotor_basis``); a resume
     compares it numerically with its own build's (:data:`STATE_BASIS_RTOL`).
     """
+    coupling = Coupling.parse(coupling).dynamics
     attrs = {"model": describe_pytree(model),
              "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
-             "solver": settings.as_dict(), "coupling": coupling, "t_end": t_end}
+             "solver": settings.as_dict(), "coupling": coupling.value, "t_end": t_end}
     if system is not None:
         attrs["state_basis"] = np.asarray(system.rotor_basis).tolist()
     return RunMeta(
         attrs=attrs,
         probes=tuple(model.probe_names), bearings=tuple(model.bearing_names),
-        housing_probes=tuple(model.housing.probe_names) if coupling == "coupled" else (),
+        housing_probes=(tuple(model.housing.probe_names) if coupling is Coupling.COUPLED
+                        else ()),
         clearance_inner=tuple(float(b.inner.clearance) for b in model.bearings),
         clearance_outer=tuple(float(b.outer.clearance) for b in model.bearings))
 
@@ -146,7 +149,7 @@ def simulate(
     profile: AbstractSpeedProfile | None = None,
     *,
     recorder: Recorder | None = None,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     settings: SolverSettings | None = None,
     t_end: float | None = None,
     progress: bool = True,
@@ -159,11 +162,14 @@ def simulate(
     Ctrl-C records status ``interrupted`` and raises :class:`RunUpInterrupted`; a failed
     write (:class:`rotorjax.dynamics.recorder.RecorderError`) propagates, everything
     committed before it kept. ``where`` names the recorder in messages (e.g. its file).
+    ``coupling``: a :class:`rotorjax.Coupling` or its name; a decoupled run-up is the
+    rigid-shell one (``Coupling.dynamics``), recorded as ``"rigid"``.
     """
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
     recorder = MemoryRecorder() if recorder is None else recorder
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    coupling = Coupling.parse(coupling).dynamics
     system = build_system(model, coupling)
     n_segments, segment, n_per_segment = sample_grid(profile, t_end, settings)
     meta = run_meta(model, profile, settings, coupling, t_end, system)

@@ -24,6 +24,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import CONTINUABLE, STOPPED, Checkpoint, MemoryRecorder
 from rotorjax.dynamics.runup import (
     RunOutcome,
@@ -51,10 +52,11 @@ def _initial(systems, profile):
     return y0, eqx.filter_vmap(lambda s, y: s.channels(0.0, y, profile))(systems, y0)
 
 
-def batched_systems(model, paths, values, coupling="rigid"):
+def batched_systems(model, paths, values, coupling: Coupling | str = Coupling.RIGID):
     """The run-up systems of all members: one pytree whose arrays have the member axis
     first (``vmap`` of ``build_system`` over the values at ``paths``; compiled)."""
-    return _build_batch(model, tuple(paths), jnp.asarray(values, dtype=float), coupling)
+    return _build_batch(model, tuple(paths), jnp.asarray(values, dtype=float),
+                        Coupling.parse(coupling).dynamics)
 
 
 @eqx.filter_jit
@@ -132,7 +134,7 @@ def simulate_sweep(
     profile: AbstractSpeedProfile | None = None,
     *,
     recorders=None,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     settings: SolverSettings | None = None,
     t_end: float | None = None,
     progress: bool = True,
@@ -161,6 +163,7 @@ def simulate_sweep(
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    coupling = Coupling.parse(coupling).dynamics
     paths = list(paths)
     values = check_values(model, paths, values)
     n = len(values)

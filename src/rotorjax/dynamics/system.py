@@ -37,6 +37,7 @@ import lineax as lx
 import numpy as np
 from jaxtyping import Array, Float
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.film_bank import KERNEL_INPUTS, KERNEL_OUTPUTS, FilmBank
 from rotorjax.dynamics.state import StateLayout
 from rotorjax.reduction.craig_bampton import craig_bampton
@@ -348,14 +349,14 @@ def _second_order_dynamics(M, stiffness_like, damping_like, inputs, scale):
     return jnp.concatenate(blocks, axis=1), mass_solve
 
 
-def build_system(model, coupling: str = "rigid") -> RunUpSystem:
+def build_system(model, coupling: Coupling | str = Coupling.RIGID) -> RunUpSystem:
     """Reduce the rotor (and take the reduced housing) of ``model``; precompute the ODE.
 
-    ``coupling``: ``"rigid"`` (rigid bearing shells) or ``"coupled"`` (the housing
-    modes are states and the outer films act between ring and shell).
+    ``coupling`` (a :class:`rotorjax.Coupling` or its name): ``"rigid"`` (rigid bearing
+    shells; ``"decoupled"`` builds the same ODE) or ``"coupled"`` (the housing modes are
+    states and the outer films act between ring and shell).
     """
-    if coupling not in ("rigid", "coupled"):
-        raise ValueError(f"coupling must be 'rigid' or 'coupled', got {coupling!r}")
+    coupling = Coupling.parse(coupling).dynamics
     rotor = model.rotor
     names = tuple(rotor.dof_names)
     interface = [names.index(f"{a}{b.node}") for b in model.bearings for a in ("x", "y")]
@@ -377,7 +378,7 @@ def build_system(model, coupling: str = "rigid") -> RunUpSystem:
 
     housing_dynamics = shell_map = housing_probe_map = None
     n_h = 0
-    if coupling == "coupled":
+    if coupling is Coupling.COUPLED:
         housing = model.housing
         if housing is None:
             raise ValueError("coupling='coupled' needs a model with a housing")

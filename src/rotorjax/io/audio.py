@@ -12,6 +12,7 @@ import numpy as np
 import scipy.io.wavfile
 
 from rotorjax.analysis.audio import AudioClip, parse_channel, render_audio
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.io.housing_file import HOUSING_FILE, read_housing_response
 from rotorjax.io.results import ResultFileError, RunUpResult
 
@@ -44,7 +45,7 @@ def folder_sources(folder, channel: str | None):
         return None, result
     if (folder / HOUSING_FILE).is_file():
         return read_housing_response(folder / HOUSING_FILE), result
-    if result.data.attrs.get("coupling") != "coupled":
+    if result.data.attrs.get("coupling") != Coupling.COUPLED:
         raise ValueError(f"{folder}: no housing response ({HOUSING_FILE} of a decoupled run, "
                          "or a coupled run); for the rotor use --channel probe:<probe>:<x|y>")
     return coupled_housing_response(result), result

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import CHANNELS
 
 FORMATS = {"netcdf": ".nc", "zarr": ".zarr"}
@@ -80,7 +81,7 @@ def export_dataset(result, housing: xr.Dataset | None = None) -> xr.Dataset:
     # netCDF attributes are strings and numbers: anything else as JSON, as in runup.h5
     attrs = {key: value if isinstance(value, str | int | float | np.number)
              else json.dumps(value, default=str) for key, value in data.attrs.items()}
-    attrs.setdefault("coupling", "rigid")
+    attrs.setdefault("coupling", Coupling.RIGID.value)
     attrs["title"] = "rotorjax run-up result"
     attrs["source"] = f"rotorjax {attrs.get('rotorjax_version', '')}".strip()
     data.attrs = attrs

@@ -7,6 +7,7 @@ run into a :class:`RunUpResult`.
 
 from pathlib import Path
 
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import MemoryRecorder
 from rotorjax.dynamics.runup import RunUpError, simulate
 from rotorjax.dynamics.solve import SolverSettings
@@ -18,7 +19,7 @@ def run_up(
     model,
     profile: AbstractSpeedProfile | None = None,
     *,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     settings: SolverSettings | None = None,
     t_end: float | None = None,
     out: str | Path | None = None,
@@ -30,7 +31,10 @@ def run_up(
     Args:
         model: a :class:`rotorjax.Turbocharger`.
         profile: rotor speed over time; ``t_end`` defaults to its duration.
-        coupling: ``"rigid"`` bearing shells or ``"coupled"`` with the model's housing.
+        coupling: a :class:`rotorjax.Coupling` or its name: ``"rigid"`` bearing shells
+            or ``"coupled"`` with the model's housing; ``"decoupled"`` runs the rigid-shell
+            dynamics (its housing response comes afterwards,
+            ``rotorjax.decoupled_housing_response``) and is recorded as ``"rigid"``.
         settings: solver, tolerances, segment length, output rate.
         out: HDF5 file written segment by segment, each segment committed atomically
             (optional; locked while the run writes it).

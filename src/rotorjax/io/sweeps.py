@@ -29,6 +29,7 @@ import numpy as np
 import xarray as xr
 
 from rotorjax._version import __version__
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import MemoryRecorder
 from rotorjax.dynamics.runup import (
     RunUpError,
@@ -79,7 +80,8 @@ def member_file(out, i) -> Path:
 
 def _spec(model, paths, values, profile, settings, coupling, t_end) -> dict:
     return {"rotorjax_version": __version__, "paths": list(paths),
-            "values": np.asarray(values).tolist(), "coupling": coupling, "t_end": t_end,
+            "values": np.asarray(values).tolist(),
+            "coupling": Coupling.parse(coupling).dynamics.value, "t_end": t_end,
             "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
             "solver": settings.as_dict(), "model": describe_pytree(model)}
 
@@ -177,7 +179,7 @@ def sweep(
     t_end: float | None = None,
     grid: bool = True,
     settings: SolverSettings | None = None,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     out: str | Path | None = None,
     resume: bool = False,
     progress: bool = True,
@@ -207,6 +209,7 @@ def sweep(
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    coupling = Coupling.parse(coupling).dynamics
     paths, values = parameter_values(parameters, grid)
     values = check_values(model, paths, values)
     if resume and out is None:
@@ -345,6 +348,9 @@ class SweepResult:
     @classmethod
     def load(cls, out) -> "SweepResult":
         """A finished sweep's folder (``summary.json`` and ``stability.nc``)."""
+        from rotorjax.analysis.regimes import REGIMES
+        from rotorjax.analysis.sweep_summary import SUB2_FREQ
+
         out = Path(out)
         summary = json.loads((out / SUMMARY_FILE).read_text())
         paths = summary["parameters"]
@@ -355,9 +361,9 @@ class SweepResult:
         regimes = []
         for i in range(len(entries)):
             row = stability.isel(member=i)
-            reached = np.isfinite(row["sub1"].values)
+            reached = np.isfinite(row[REGIMES[0].value].values)
             regimes.append({"speed_hz": stability["speed_hz"].values[reached],
                             **{n: row[n].values[reached]
-                               for n in ("sub1", "sub2", "sub3", "sub2_freq_hz")}}
+                               for n in (*(r.value for r in REGIMES), SUB2_FREQ)}}
                            if reached.any() else None)
         return cls(paths, values, entries, regimes, None, out)

@@ -10,8 +10,11 @@ from os import PathLike
 
 import numpy as np
 
+from rotorjax.analysis.order_tracks import SYNCHRONOUS
+from rotorjax.analysis.regimes import REGIMES
+
 MICRO = 1e6
-LINE_COLOURS = {"1x": "k", "Sub 1": "C0", "Sub 2": "C1", "Sub 3": "C2"}
+LINE_COLOURS = {SYNCHRONOUS: "k", **{r.label: f"C{r.row}" for r in REGIMES}}
 STYLES = ("-", "--", ":", "-.")
 
 
@@ -51,7 +54,7 @@ def plot_order_tracks(tracks, target=None, *, waterfall=None, housing_channels=N
         waterfall.plot_top(ax, orders=(), scale=MICRO, unit="um",
                            freq_range_hz=(0.0, 1.1 * float(np.max(tracks.speed_hz))))
     for k, line in enumerate(tracks.lines):
-        ax.plot(tracks.line_hz[k], tracks.speed_hz, "--" if line == "1x" else "-", lw=0.9,
+        ax.plot(tracks.line_hz[k], tracks.speed_hz, "--" if line == SYNCHRONOUS else "-", lw=0.9,
                 color=LINE_COLOURS.get(line, None) if waterfall is None else "r", label=line)
     for f in np.asarray(tracks.housing_modes_hz):
         ax.axvline(f, color="w" if waterfall is not None else "0.5", lw=0.7, ls=":")

@@ -1,6 +1,6 @@
 """The Sub 1/2/3 regimes over rotor speed (a :class:`rotorjax.SubsyncResult`)."""
 
-from rotorjax.analysis.subsync import REGIMES
+from rotorjax.analysis.regimes import REGIMES
 from rotorjax.plots._target import draw_on
 
 
@@ -12,9 +12,9 @@ def plot_regimes(result, target=None):
 
     def draw(ax):
         ax.plot(result.speed_hz, result.speed_hz, "k--", lw=0.8, label="1x")
-        for row, (regime, colour) in enumerate(zip(REGIMES, ("C0", "C1", "C2"))):
-            ax.plot(result.speed_hz, result.freq_hz[row], ".", ms=3, color=colour,
-                    label=f"Sub {regime[-1]}")
+        for regime in REGIMES:
+            ax.plot(result.speed_hz, result.freq_hz[regime.row], ".", ms=3,
+                    color=f"C{regime.row}", label=regime.label)
         ax.set_xlabel("rotor speed [Hz]")
         ax.set_ylabel("whirl frequency [Hz]")
         ax.set_xlim(result.speed_hz.min(), result.speed_hz.max())

@@ -10,9 +10,11 @@ import json
 
 import numpy as np
 
+from rotorjax.analysis.regimes import REGIMES, Regime
 from rotorjax.plots._target import draw_on
 
-REGIME_CATEGORIES = ("none", "Sub 1", "Sub 2", "Sub 3", "Sub 2 + Sub 3", "other mix")
+REGIME_CATEGORIES = ("none", *(r.label for r in REGIMES),
+                     f"{Regime.SUB2.label} + {Regime.SUB3.label}", "other mix")
 _COLOURS = ("#ffffff", "C0", "C1", "C2", "C3", "C4")
 
 
@@ -52,8 +54,7 @@ def plot_stability_map(stability, target=None):
     paths = json.loads(stability.attrs["parameters"])
     values = np.stack([stability[p].values for p in paths], axis=1)
     order = np.lexsort(values.T[::-1])
-    codes = regime_category(stability["sub1"].values, stability["sub2"].values,
-                            stability["sub3"].values)[order]
+    codes = regime_category(*(stability[r.value].values for r in REGIMES))[order]
     speed = stability["speed_hz"].values
 
     def draw(ax):
@@ -96,8 +97,9 @@ def plot_onsets(result, target=None):
     """Sub 1 (fully developed), Sub 1 -> Sub 2 and Sub 3 onset speeds over the first
     parameter, one series per value of the others."""
     x, groups, labels = _series(result)
-    kinds = (("sub1_onset_hz", "Sub 1", "o"), ("sub1_to_sub2_hz", "Sub 1 -> 2", "s"),
-             ("sub3_onset_hz", "Sub 3", "^"))
+    kinds = (("sub1_onset_hz", Regime.SUB1.label, "o"),
+             ("sub1_to_sub2_hz", "Sub 1 -> 2", "s"),
+             ("sub3_onset_hz", Regime.SUB3.label, "^"))
 
     def draw(ax):
         for g, (rows, label) in enumerate(zip(groups, labels)):
@@ -123,7 +125,7 @@ def plot_sub2_band(result, target=None):
         for g, (rows, label) in enumerate(zip(groups, labels)):
             shift = (g - (len(groups) - 1) / 2) * width / max(len(groups), 1)
             ax.vlines(x[rows] + shift, low[rows], high[rows], color=f"C{g % 10}", lw=4,
-                      label=label or "Sub 2")
+                      label=label or Regime.SUB2.label)
         ax.set_xlabel(result.paths[0])
         ax.set_ylabel("Sub 2 whirl frequency [Hz]")
         if any(labels):
