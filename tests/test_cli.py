@@ -27,6 +27,24 @@ def test_modal_command_writes_campbell_and_json(tmp_path):
     assert summary["critical_speeds_hz"] and "critical speeds" in result.output
 
 
+def test_every_command_is_registered_in_order():
+    """The commands, each in its module of rotorjax.cli, in the order --help lists them."""
+    result = runner.invoke(app, ["--help"])
+    assert result.exit_code == 0, result.output
+    names = ["run-up", "modal", "compare", "export", "listen", "sweep"]
+    listed = [line.split()[0] for line in result.output.splitlines()
+              if line.startswith("  ") and line.split() and line.split()[0] in names]
+    assert listed == names
+
+
+def test_a_bad_coupling_lists_the_valid_ones(tmp_path):
+    result = runner.invoke(app, ["run-up", "--coupling", "Loose", "--out", str(tmp_path)])
+    assert result.exit_code == 2
+    assert "Error: --coupling: choose from rigid, decoupled, coupled, got 'Loose'" in (
+        result.output)
+    assert not any(tmp_path.iterdir())  # refused before anything was written
+
+
 def test_unknown_preset_is_rejected(tmp_path):
     result = runner.invoke(app, ["modal", "--preset", "truck", "--out", str(tmp_path)])
     assert result.exit_code != 0

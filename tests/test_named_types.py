@@ -108,7 +108,7 @@ COUPLING_MODULES = ["dynamics/system.py", "dynamics/runup.py", "dynamics/sweep.p
                     "io/runs.py", "io/sweeps.py", "io/audio.py", "io/export.py",
                     "analysis/housing_summary.py", "analysis/orbit_stability.py",
                     "analysis/stability_map.py", "analysis/whirl_branches.py",
-                    "analysis/summary.py"]
+                    "analysis/summary.py", *(f"cli/{p.name}" for p in (SOURCE / "cli").glob("*.py"))]
 
 
 @pytest.mark.parametrize("module", REGIME_MODULES)

@@ -13,14 +13,10 @@ from typing import Annotated
 import numpy as np
 import typer
 
-ROTOR_PRESETS = ("passenger-car",)
-
-
-def fail(message, code=2):
-    """rotorjax.cli.fail (imported when called: rotorjax.cli imports this module)."""
-    from rotorjax.cli import fail as cli_fail
-
-    cli_fail(message, code)
+from rotorjax.cli.application import fail, run_errors
+from rotorjax.cli.inputs import ROTOR_PRESETS, check_run_flags
+from rotorjax.cli.inputs import output_folder as _output_folder
+from rotorjax.cli.inputs import turbocharger as _turbocharger
 
 
 def parse_values(text: str, where: str) -> list[float]:
@@ -146,7 +142,6 @@ def sweep_command(
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
-    from rotorjax.cli import _output_folder, _turbocharger, check_run_flags, run_errors
     from rotorjax.io.sweeps import parameter_values
     from rotorjax.model.parameter_paths import check_values
     from rotorjax.plots.sweep import plot_sweep
