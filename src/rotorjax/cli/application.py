@@ -1,6 +1,6 @@
 """The ``rotorjax`` typer application: its global options, messages and exit codes.
 
-Every command module (rotorjax.cli.runup, .modal, ...) registers its command on
+rotorjax.cli registers the command of each command module (runup, modal, ...) on
 :data:`app`; :func:`fail` and :func:`run_errors` turn errors into one line and an exit
 code (README, "Exit codes"): 0 complete, 1 results could not be written (disk full),
 2 bad input (one line "Error: ..."), 3 run stopped early (contact, max steps, step size
