@@ -7,12 +7,15 @@ regimes at once.
 
 import numpy as np
 
-from rotorjax.analysis.subsync import REGIMES
+from rotorjax.analysis.regimes import Regime, parse_regimes
 
 
-def excitation_band(subsync, regimes=("sub2",), *, percentiles=(0.0, 100.0)
+def excitation_band(subsync, regimes=(Regime.SUB2,), *, percentiles=(0.0, 100.0)
                     ) -> tuple[float, float]:
     """``(low, high)`` [Hz]: the span of the whirl frequencies of ``regimes`` in a run-up.
+
+    ``regimes``: one :class:`rotorjax.Regime` or several (or their names, ``"sub2"`` or
+    ``"Sub 2"``).
 
     ``subsync``: a :class:`rotorjax.SubsyncResult` (or anything with ``freq_hz`` of shape
     ``(3, n_windows)`` in Sub 1/2/3 order, NaN where a regime is absent). Each regime's
@@ -25,10 +28,8 @@ def excitation_band(subsync, regimes=("sub2",), *, percentiles=(0.0, 100.0)
     if not 0.0 <= low_pct < high_pct <= 100.0:
         raise ValueError(f"percentiles: need 0 <= low < high <= 100, got {percentiles}")
     edges = []
-    for regime in regimes:
-        if regime not in REGIMES:
-            raise ValueError(f"regimes: {regime!r}, expected some of {REGIMES}")
-        freq = np.asarray(subsync.freq_hz, dtype=float)[REGIMES.index(regime)]
+    for regime in parse_regimes(regimes):
+        freq = np.asarray(subsync.freq_hz, dtype=float)[regime.row]
         freq = freq[np.isfinite(freq)]
         if freq.size == 0:
             raise ValueError(f"excitation_band: the run-up has no {regime} whirl")
@@ -42,4 +43,4 @@ def sub2_band(subsync, *, percentiles=(0.0, 100.0)) -> tuple[float, float]:
 
     :func:`excitation_band` of Sub 2 alone (see there for ``subsync`` and ``percentiles``).
     """
-    return excitation_band(subsync, ("sub2",), percentiles=percentiles)
+    return excitation_band(subsync, (Regime.SUB2,), percentiles=percentiles)

@@ -8,10 +8,10 @@ a finished :class:`rotorjax.HousingResponse`.
 import numpy as np
 
 from rotorjax.analysis.resonance import shell_waterfall
-from rotorjax.analysis.subsync import REGIMES
+from rotorjax.analysis.regimes import Regime
 
 
-def line_amplitude(response, subsync, regime="sub2", *, bearing="compressor", axis="x",
+def line_amplitude(response, subsync, regime=Regime.SUB2, *, bearing="compressor", axis="x",
                    window_s=None):
     """``(speed_hz, amplitude)``: the shell motion [C_o] at a whirl regime's frequency.
 
@@ -26,10 +26,8 @@ def line_amplitude(response, subsync, regime="sub2", *, bearing="compressor", ax
     """
     if response.speed_hz is None:
         raise ValueError("line_amplitude: the response has no speed_hz")
-    if regime not in REGIMES:
-        raise ValueError(f"regime: {regime!r}, expected one of {REGIMES}")
+    row = Regime.parse(regime).row
     waterfall = shell_waterfall(response, bearing, axis, window_s)
-    row = REGIMES.index(regime)
     track_time = np.asarray(subsync.time_s, dtype=float)
     nearest = np.rint(np.interp(np.asarray(waterfall.time_s), track_time,
                                 np.arange(track_time.size))).astype(int)
