@@ -101,7 +101,7 @@ def _string_constants(path):
 
 REGIME_MODULES = ["analysis/subsync.py", "analysis/stability_map.py",
                   "analysis/whirl_branches.py", "analysis/sweep_summary.py", "io/sweeps.py",
-                  "analysis/design.py", "analysis/resonance.py", "analysis/order_tracks.py",
+                  "analysis/design/band.py", "analysis/design/line_check.py", "analysis/resonance.py", "analysis/order_tracks.py",
                   "analysis/operating_points.py", "analysis/summary.py", "plots/orders.py",
                   "plots/sweep.py", "plots/subsync.py"]
 COUPLING_MODULES = ["dynamics/system.py", "dynamics/runup.py", "dynamics/sweep.py",

@@ -7,8 +7,8 @@ a finished :class:`rotorjax.HousingResponse`.
 
 import numpy as np
 
-from rotorjax.analysis.resonance import shell_waterfall
 from rotorjax.analysis.regimes import Regime
+from rotorjax.analysis.resonance import shell_waterfall
 
 
 def line_amplitude(response, subsync, regime=Regime.SUB2, *, bearing="compressor", axis="x",
