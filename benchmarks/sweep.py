@@ -7,7 +7,7 @@ a rotorjax run-up reached at ``--t0`` (1.0 s, 350 Hz) and is integrated over
 size B it prints the wall time of one compiled batched solve (median of ``--repeat``,
 compiling excluded and reported apart) and of B sequential ``solve_ivp(LSODA)`` solves
 with the numba RHS of benchmarks/runup.py on the same members (numba compiled before
-timing), and their ratio.
+timing, in a fresh process that has run no JAX solve), and their ratio.
 
 ``--devices N`` shards the batch over N XLA host devices (one thread each): run in a
 fresh process with ``XLA_FLAGS=--xla_force_host_platform_device_count=N`` (the script
@@ -60,6 +60,8 @@ def _reexec(args):
 
 
 def main(argv=None):
+    if argv is None and len(sys.argv) == 7 and sys.argv[1] == "--lsoda-child":
+        return lsoda_child(sys.argv[2], sys.argv[3], *map(int, sys.argv[4:]))
     args = parse_args(argv)
     if not args.child:
         raise SystemExit(_reexec(args))
@@ -208,39 +210,80 @@ def _lsoda_member(task):
     rhs(t0, y0)
     start = time.perf_counter()
     sol = solve_ivp(rhs, (t0, t1), y0, method="LSODA", rtol=rtol, atol=atol, t_eval=ts)
-    return time.perf_counter() - start, sol.y[:, -1]
-
-
-_TASKS = []
-
-
-def _lsoda_task(index):
-    return _lsoda_member(_TASKS[index])
+    return time.perf_counter() - start, sol.y[:, -1], sol.nfev
 
 
 def _lsoda_loop(model, member_model, scales, profile, y0, t0, t1, ts, settings, workers,
                 NumpyConstants, numba_rhs, build_system, log):
-    log(f"scipy LSODA + numba, {len(scales)} members on {workers} process(es) ...")
-    tasks = []
-    for scale in scales:
-        system = build_system(member_model(float(scale)))
-        rhs = numba_rhs(NumpyConstants.from_system(system, profile))
-        rhs(t0, np.asarray(y0))  # compile before timing
-        tasks.append((rhs, np.asarray(y0), t0, t1, ts, settings.rtol, settings.atol))
-    # Always in forked workers (one for one device: the members one after the other).
-    # They inherit the compiled numba RHS of every member (pass indices only) but none of
-    # the main process's threads: run in the main process after the JAX work, the same
-    # loop was 20-28x slower (its Python callbacks compete with those threads).
-    import multiprocessing as mp
+    """The LSODA + numba solves of the members in ``workers`` fresh processes (each a
+    contiguous share of the members, one after the other), started together once every
+    process has compiled its numba RHS; the wall time runs from that start to the last
+    process's end. Fresh processes, because in the benchmark's own process after its
+    batched JAX solves, and in workers forked from any process that has imported JAX,
+    the same solves took 8-28x longer (not understood; separate processes on separate
+    cores do not slow each other)."""
+    import subprocess
+    import tempfile
 
-    _TASKS[:] = tasks
-    with mp.get_context("fork").Pool(workers) as pool:
-        pool.map(_lsoda_task, [0] * workers)  # start the workers before the clock
-        start = time.perf_counter()
-        results = pool.map(_lsoda_task, range(len(tasks)), chunksize=1)
-        wall = time.perf_counter() - start
+    log(f"scipy LSODA + numba, {len(scales)} members on {workers} fresh process(es) ...")
+    with tempfile.TemporaryDirectory() as folder:
+        spec = os.path.join(folder, "spec.npz")
+        np.savez(spec, scales=np.asarray(scales, float), y0=np.asarray(y0, float),
+                 span=np.array([t0, t1]), ts=np.asarray(ts, float),
+                 tolerances=np.array([settings.rtol, settings.atol]))
+        env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+        # One thread per solve: the numba RHS's matrix products call OpenBLAS.
+        env.update(JAX_PLATFORMS="cpu", OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1",
+                   MKL_NUM_THREADS="1")
+        shares = np.array_split(np.arange(len(scales)), workers)
+        children = [subprocess.Popen([sys.executable, __file__, "--lsoda-child", spec, folder,
+                                      str(k), str(share[0]), str(share[-1] + 1)], env=env)
+                    for k, share in enumerate(shares) if share.size]
+        while not all(os.path.exists(os.path.join(folder, f"ready{k}"))
+                      for k in range(len(children))):
+            if any(child.poll() not in (None, 0) for child in children):
+                raise RuntimeError("an LSODA child process failed")
+            time.sleep(0.01)
+        go = time.time()
+        open(os.path.join(folder, "go"), "w").close()
+        for child in children:
+            if child.wait() != 0:
+                raise RuntimeError("an LSODA child process failed")
+        results = [np.load(os.path.join(folder, f"out{k}.npz")) for k in range(len(children))]
+    wall = max(float(r["end"]) for r in results) - go
     return {"lsoda_wall_s": wall, "lsoda_per_member_ms": 1e3 * wall / len(scales),
-            "lsoda_y_end": np.stack([r[1] for r in results])}
+            "lsoda_member_s": np.concatenate([r["member_s"] for r in results]).tolist(),
+            "lsoda_nfev": np.concatenate([r["nfev"] for r in results]).tolist(),
+            "lsoda_y_end": np.concatenate([r["y_end"] for r in results])}
+
+
+def lsoda_child(spec_path, folder, k, first, stop):
+    """``--lsoda-child``: members ``first .. stop - 1`` solved one after the other, numba
+    compiled before the ``go`` file appears (see :func:`_lsoda_loop`)."""
+    import rotorjax as rj
+    from rotorjax.dynamics.system import build_system
+
+    sys.path.insert(0, os.path.dirname(__file__))
+    from runup import NumpyConstants, numba_rhs
+
+    spec = np.load(spec_path)
+    model, profile = rj.presets.passenger_car(), rj.LinearRamp()
+    (t0, t1), (rtol, atol) = spec["span"].tolist(), spec["tolerances"].tolist()
+    y0, ts = spec["y0"], spec["ts"]
+    tasks = []
+    for scale in spec["scales"][first:stop]:
+        rhs = numba_rhs(NumpyConstants.from_system(build_system(eqx_tree_at(model, float(scale))),
+                                                   profile))
+        rhs(t0, y0)  # compile before the clock
+        tasks.append((rhs, y0, t0, t1, ts, rtol, atol))
+    open(os.path.join(folder, f"ready{k}"), "w").close()
+    while not os.path.exists(os.path.join(folder, "go")):
+        time.sleep(0.001)
+    results = [_lsoda_member(task) for task in tasks]
+    np.savez(os.path.join(folder, f"out{k}.npz"), end=time.time(),
+             member_s=np.array([r[0] for r in results]),
+             y_end=np.stack([r[1] for r in results]), nfev=np.array([r[2] for r in results]))
+    return 0
 
 
 def markdown(report):
