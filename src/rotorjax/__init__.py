@@ -41,6 +41,7 @@ from rotorjax.model.housing import Housing as Housing  # noqa: E402
 from rotorjax.model.housing import HousingGeometry as HousingGeometry  # noqa: E402
 from rotorjax.model.housing import HousingModeLabels as HousingModeLabels  # noqa: E402
 from rotorjax.model.housing import label_housing_modes as label_housing_modes  # noqa: E402
+from rotorjax.model.housing_source import HousingSource as HousingSource  # noqa: E402
 from rotorjax.model.housing_frame import HousingFrameParams as HousingFrameParams  # noqa: E402
 from rotorjax.model.housing_frame import build_housing_frame as build_housing_frame  # noqa: E402
 from rotorjax.model.housing_frame import (  # noqa: E402
@@ -61,6 +62,9 @@ from rotorjax.reduction.reduced_model import ReducedModel as ReducedModel  # noq
 from rotorjax.reduction.housing import HousingModes as HousingModes  # noqa: E402
 from rotorjax.reduction.housing import ReducedHousing as ReducedHousing  # noqa: E402
 from rotorjax.reduction.housing import reduce_housing as reduce_housing  # noqa: E402
+from rotorjax.reduction.housing import (  # noqa: E402
+    reduce_housing_source as reduce_housing_source,
+)
 from rotorjax.reduction.sparse_craig_bampton import (  # noqa: E402
     sparse_craig_bampton as sparse_craig_bampton,
 )

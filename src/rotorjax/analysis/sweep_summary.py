@@ -3,9 +3,12 @@
 Each member of a sweep is a run-up; its entry in the sweep's summary table is
 ``{"parameters": {path: value}, "status": ..., <the run-up summary keys>}``
 (:func:`rotorjax.analysis.summary.runup_summary`), plus the band of Sub 2 whirl
-frequencies it showed. Its regimes over rotor speed (Sub 1/2/3 present or not,
-:func:`rotorjax.analysis.subsync.classify_subsynchronous`) go into the stability map:
-:func:`stability_dataset` puts every member on one rotor-speed axis.
+frequencies it showed; a member of a decoupled sweep also has its housing's resonance
+peaks (:func:`housing_entry`). Members that differ only in the housing share one
+run-up, analysed once (:func:`member_summaries`). Its regimes over rotor speed (Sub
+1/2/3 present or not, :func:`rotorjax.analysis.subsync.classify_subsynchronous`) go
+into the stability map: :func:`stability_dataset` puts every member on one rotor-speed
+axis.
 """
 
 import json
@@ -14,6 +17,7 @@ import numpy as np
 import xarray as xr
 
 from rotorjax._version import __version__
+from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
 from rotorjax.analysis.subsync import REGIMES, classify_subsynchronous
 from rotorjax.analysis.summary import runup_summary
 from rotorjax.analysis.waterfall import as_dataset
@@ -33,7 +37,31 @@ def member_summary(result, parameters: dict):
     numbers that exist and ``analysis_error`` saying why. ``regimes``: ``{"speed_hz",
     "sub1", "sub2", "sub3", "sub2_freq_hz"}`` per STFT window, or None.
     """
+    return member_summaries(result, [parameters])[0]
+
+
+def member_summaries(result, parameters, housings=None):
+    """``[(entry, regimes), ...]`` of the members that share the run-up ``result``: one
+    per dict of ``parameters``, the run-up analysed once.
+
+    ``housings`` (decoupled sweeps): one ``(housing, reduced_housing)`` per member; the
+    recorded shell forces drive each member's housing and its entry gains the housing
+    keys of :func:`housing_entry`.
+    """
     data = as_dataset(result)
+    summary, regimes, subsync = _runup_entry(result, data)
+    status = summary.pop("status", result.status)
+    out = []
+    for k, values in enumerate(parameters):
+        entry = {"parameters": dict(values), "status": status, **summary}
+        if housings is not None:
+            entry |= housing_entry(result, subsync, *housings[k])
+        out.append((entry, regimes))
+    return out
+
+
+def _runup_entry(result, data):
+    """``(summary, regimes, subsync or None)`` of one run-up."""
     info = result.attr("run_info") if "run_info" in data.attrs else {}
     try:
         subsync = classify_subsynchronous(data, bearings=_bearing_pair(data))
@@ -55,10 +83,54 @@ def member_summary(result, parameters: dict):
                    "max_eccentricity_inner": float(data["eccentricity_inner"].max()),
                    "max_eccentricity_outer": float(data["eccentricity_outer"].max()),
                    "analysis_error": f"{type(error).__name__}: {error}"}
-        regimes = None
+        regimes, subsync = None, None
     summary.pop("rotorjax_version", None)
-    status = summary.pop("status", result.status)
-    return {"parameters": dict(parameters), "status": status, **summary}, regimes
+    return summary, regimes, subsync
+
+
+N_HOUSING_PEAKS = 3
+"""The largest housing resonance peaks an entry lists in ``housing_peaks``."""
+_PEAK_KEYS = ("order", "frequency_hz", "amplitude_C_o", "speed_hz", "mode",
+              "mode_frequency_hz")
+
+
+def housing_entry(result, subsync, housing, reduced_housing) -> dict:
+    """The housing keys of a decoupled member's entry: those of the decoupled run-up's
+    summary.json (``housing_resonances``, ``max_shell_deformation_percent``,
+    ``background_shell_deformation_percent``; rotorjax.analysis.housing_summary), and
+    ``housing_peaks``: the :data:`N_HOUSING_PEAKS` largest resonances by amplitude
+    (exciting order, response frequency, amplitude in C_o, rotor speed, housing mode).
+    Where the response cannot be analysed, ``housing_error`` says why."""
+    try:
+        response, _, resonances = housing_analysis(result, housing, reduced_housing, subsync,
+                                                   "decoupled")
+        out = housing_summary(response, resonances)
+    except Exception as error:  # noqa: BLE001 -- e.g. a run too short for one STFT window
+        return {"housing_error": f"{type(error).__name__}: {error}"}
+    largest = sorted(out["housing_resonances"], key=lambda p: -p["amplitude_C_o"])
+    out["housing_peaks"] = [{k: p[k] for k in _PEAK_KEYS} for p in largest[:N_HOUSING_PEAKS]]
+    return out
+
+
+def table_row(entry) -> dict:
+    """One member's row of the summary table: the parameters, then the entry's numbers
+    (the Sub 2 band as low / high, each housing peak and shell deformation flattened)."""
+    row = dict(entry["parameters"])
+    for key, value in entry.items():
+        if key == "sub2_band_hz":
+            low, high = value if value else (None, None)
+            row["sub2_band_low_hz"], row["sub2_band_high_hz"] = low, high
+        elif key == "housing_peaks":
+            for k in range(N_HOUSING_PEAKS):
+                peak = value[k] if k < len(value) else {}
+                for name in _PEAK_KEYS:
+                    row[f"housing_peak{k + 1}_{name}"] = peak.get(name)
+        elif key.endswith("shell_deformation_percent") and isinstance(value, dict):
+            for bearing, percent in value.items():
+                row[f"{key}_{bearing}"] = percent
+        elif key not in ("parameters", "housing_resonances") and not isinstance(value, dict):
+            row[key] = value
+    return row
 
 
 def stability_dataset(regimes, paths, values) -> xr.Dataset:

@@ -1,8 +1,10 @@
 """``rotorjax sweep``: run-ups over a parameter grid, on this process or a Dask cluster.
 
 A thin wrapper (registered by rotorjax.cli): it reads ``--param PATH=START:STOP:N``
-(or ``PATH=V1,V2,...``) and ``--sweep-file``, builds the preset or ``--config`` model,
-calls :func:`rotorjax.sweep` and writes the figures (rotorjax.plots.sweep).
+(or ``PATH=V1,V2,...``) and ``--sweep-file``, builds the preset or ``--config`` model
+(and, for ``--coupling decoupled``, its housing design: the preset's frame or the
+model file's ``[housing]``), calls :func:`rotorjax.sweep` and writes the figures
+(rotorjax.plots.sweep).
 """
 
 import math
@@ -14,6 +16,7 @@ import numpy as np
 import typer
 
 ROTOR_PRESETS = ("passenger-car",)
+COUPLINGS = ("rigid", "decoupled", "coupled")
 
 
 def fail(message, code=2):
@@ -105,7 +108,8 @@ def sweep_command(
     param: Annotated[list[str] | None, typer.Option(
         help="PATH=START:STOP:N or PATH=V1,V2,... (repeat for a grid); paths as in model "
              "files, e.g. bearings.inner.clearance, bearings[0].outer.clearance, "
-             "rotor.unbalances[1].mass_radius")] = None,
+             "rotor.unbalances[1].mass_radius; with --coupling decoupled also housing "
+             "design fields, e.g. housing.params.neck_width_x")] = None,
     preset: Annotated[str, typer.Option(help=f"model preset, one of {ROTOR_PRESETS}")] = (
         "passenger-car"
     ),
@@ -118,6 +122,10 @@ def sweep_command(
         help="one member per position of the --param lists (all of one length) instead "
              "of their grid")] = False,
     out: Annotated[Path, typer.Option(help="output folder")] = Path("sweep"),
+    coupling: Annotated[str, typer.Option(
+        help="rigid (rigid bearing shells), decoupled (their film forces then drive the "
+             "housing, one run-up per distinct non-housing member; housing.* parameters "
+             "allowed), coupled (rotor and housing in one ODE)")] = "rigid",
     speed_max: Annotated[float, typer.Option(help="top rotor speed of the ramp [Hz]")] = 3500.0,
     ramp_rate: Annotated[float, typer.Option(help="run-up rate [Hz/s]")] = 350.0,
     t_end: Annotated[float | None, typer.Option(help="stop at this time [s]")] = None,
@@ -139,16 +147,17 @@ def sweep_command(
     ),
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
 ) -> None:
-    """Run-ups over a parameter grid: members/*.h5, summary.json, stability.nc and the
-    figures stability_map.png, onsets.png, sub2_band.png in --out.
+    """Run-ups over a parameter grid: members/*.h5 (decoupled: runups/*.h5, shared by
+    the members that differ only in the housing), summary.json (decoupled: with each
+    member's housing peaks), stability.nc and the figures stability_map.png, onsets.png,
+    sub2_band.png in --out.
 
     Exit codes: 0 done (a member that stopped early, e.g. by film contact, is a result:
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
     from rotorjax.cli import _output_folder, _turbocharger, check_run_flags, run_errors
-    from rotorjax.io.sweeps import parameter_values
-    from rotorjax.model.parameter_paths import check_values
+    from rotorjax.io.sweeps import check_sweep_parameters, parameter_values
     from rotorjax.plots.sweep import plot_sweep
 
     if workers is not None and scheduler is not None:
@@ -167,12 +176,21 @@ def sweep_command(
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
         fail(f"--solver: {error}")
-    model = _turbocharger(preset, config)[0]
+    if coupling not in COUPLINGS:
+        fail(f"--coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
+    # decoupled: the run-ups need no reduced housing; a model file must have a housing
+    loaded = _turbocharger(preset, config, with_housing=coupling == "coupled" or (
+        coupling == "decoupled" and config is not None))
+    model, design = loaded[0], None
+    if coupling == "decoupled":
+        design = loaded[3] if len(loaded) > 3 and loaded[3] is not None else \
+            rj.HousingSource(params=rj.HousingFrameParams())  # the preset's housing
     try:
         paths, values = parameter_values(parameters, grid)
-        check_values(model, paths, values)
+        check_sweep_parameters(model, paths, values, coupling, design)
     except ValueError as error:  # includes ParameterPathError
-        fail(f"--param: {error}")
+        hint = " (--coupling decoupled)" if "coupling='decoupled'" in str(error) else ""
+        fail(f"--param: {error}{hint}")
     lock = _output_folder(out)
     client, cluster = None, None
     try:
@@ -183,8 +201,9 @@ def sweep_command(
         profile = rj.LinearRamp(0.0, speed_max, speed_max / ramp_rate)
         with run_errors(resume, "the same command and --resume"):
             result = rj.sweep(model, parameters, profile, t_end=t_end, grid=grid,
-                              settings=settings, out=out, resume=resume, progress=progress,
-                              batch_size=batch_size, client=client)
+                              settings=settings, coupling=coupling, housing=design, out=out,
+                              resume=resume, progress=progress, batch_size=batch_size,
+                              client=client)
         plot_sweep(result, out)
     finally:
         if client is not None:
@@ -193,5 +212,6 @@ def sweep_command(
             cluster.close()
         lock.release()
     counts = ", ".join(f"{result.status.count(s)} {s}" for s in dict.fromkeys(result.status))
-    typer.echo(f"{len(result)} members ({counts}): wrote {out / 'summary.json'}, "
+    runups = "" if result.runups is None else f", {len(set(result.runups))} run-ups"
+    typer.echo(f"{len(result)} members ({counts}{runups}): wrote {out / 'summary.json'}, "
                f"{out / 'stability.nc'}, {out / 'members'} and the figures to {out}")

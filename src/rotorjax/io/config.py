@@ -72,6 +72,7 @@ from rotorjax.model.disk import Disk, Unbalance
 from rotorjax.model.films import Film
 from rotorjax.model.floating_ring import FloatingRingBearing
 from rotorjax.model.housing import BEARINGS, Housing
+from rotorjax.model.housing_source import HousingSource
 from rotorjax.model.materials import Material
 from rotorjax.model.rotor import Rotor
 from rotorjax.model.shaft import Shaft
@@ -96,12 +97,16 @@ class ModelFile(NamedTuple):
 
     ``model``: the turbocharger, its ``housing`` the reduced housing (or None);
     ``housing``: the unreduced :class:`rotorjax.Housing` (mode labels and plots), or None;
-    ``housing_mass_kg``: the total mass of the housing's full model, or None.
+    ``housing_mass_kg``: the total mass of the housing's full model, or None;
+    ``housing_source``: what the housing is made from, with the file's reduction
+    options (:class:`rotorjax.HousingSource`: the design fields a decoupled sweep
+    varies), or None.
     """
 
     model: Turbocharger
     housing: Housing | None
     housing_mass_kg: float | None
+    housing_source: HousingSource | None = None
 
 
 # --- the schema of the rotor, bearing, probe and model tables ---------------------------
@@ -404,7 +409,7 @@ def _builtin_housing(table):
     params = errors.attempt(lambda: _frame_params(_table(table.get("params", {}),
                                                          "housing.params")))
     errors.raise_any()
-    return build_housing_frame(params), float(housing_frame_mass(params))
+    return build_housing_frame(params), float(housing_frame_mass(params)), params
 
 
 def fe_model_mass(model) -> float:
@@ -538,6 +543,12 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
     ``folder``: where a relative ``fe_file`` lies. Every error of the table is reported
     at once (one ConfigError listing them), as for the other tables.
     """
+    return housing_source_from_dict(table, bearing_names, folder)[:3]
+
+
+def housing_source_from_dict(table: dict, bearing_names, folder=".") -> tuple:
+    """``(housing, mass_kg, reduction options, design)`` of a ``[housing]`` table, as
+    :func:`housing_from_dict`, and its :class:`rotorjax.HousingSource`."""
     table = _table(table, "housing")
     if ("builtin" in table) == ("fe_file" in table):
         raise ConfigError("housing: give exactly one of 'builtin' (a built-in housing) or "
@@ -552,7 +563,8 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
                                    f"the model has {tuple(bearing_names)}")
         built = errors.attempt(_builtin_housing, table)
         errors.raise_any()
-        return (*built, reduction)
+        housing, mass, params = built
+        return housing, mass, reduction, HousingSource(params=params, **reduction)
     from rotorjax.io.fe_import import housing_from_fe
 
     options = errors.attempt(_fe_options, table, bearing_names)
@@ -561,7 +573,8 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
     housing = _build("housing", housing_from_fe, {
         "model": fe, **options, "cutoff_hz": reduction["cutoff_hz"],
         "max_modes": reduction["max_modes"]})
-    return housing, fe_model_mass(fe), reduction
+    design = HousingSource(housing=housing, mount_names=tuple(options["mounts"]), **reduction)
+    return housing, fe_model_mass(fe), reduction, design
 
 
 # --- the model --------------------------------------------------------------------------
@@ -600,9 +613,10 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         names.append(str(table.get("name", f"bearing{i}")))
     probes = dict(_get(config, "probes", "model file"))
     options = config.get("model", {})
-    housing = mass = reduced = None
+    housing = mass = reduced = design = None
     if "housing" in config:
-        housing, mass, reduction = housing_from_dict(config["housing"], names, folder)
+        housing, mass, reduction, design = housing_source_from_dict(config["housing"], names,
+                                                                    folder)
         reduced = _build("housing", reduce_housing, {"housing": housing, **reduction})
     model = _build("model", Turbocharger, {
         "rotor": rotor, "bearings": tuple(bearings), "bearing_names": tuple(names),
@@ -611,7 +625,7 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         "gravity": float(options.get("gravity", GRAVITY)),
         "housing": reduced,
     })
-    return ModelFile(model, housing, mass)
+    return ModelFile(model, housing, mass, design)
 
 
 def model_from_dict(config: dict, folder=".") -> Turbocharger:

@@ -10,7 +10,14 @@ entry), and, once every member is done, ``summary.json`` (``{"members": [...]}``
 :meth:`SweepResult.load` reads a store; :attr:`SweepResult.data` is the members' samples
 as one xarray Dataset with a ``member`` axis and the parameter values as coordinates.
 
-Members are run in batches (``batch_size``), each batch one vmapped run-up
+A decoupled sweep (``coupling="decoupled"``, ``housing=`` a housing design) may vary
+the housing's design fields too (``housing.params.neck_width_x``, ...): the rigid-shell
+run-up does not depend on them, so it runs once per distinct set of the other
+(rotor, bearing, model) values, into ``runups/runup_<j>.h5``; every member then drives
+its own reduced housing with that run-up's shell forces, and its entry (``"runup": j``)
+gains the housing's resonance peaks (rotorjax.analysis.sweep_summary.housing_entry).
+
+Members are run in batches (``batch_size``, of run-ups), each batch one vmapped run-up
 (rotorjax.dynamics.sweep). With ``client`` (a ``dask.distributed.Client``) each batch is
 one task on the cluster: the workers write their members' files into the store (which
 must be a folder they all see), the summaries are gathered here. A task whose worker is
@@ -25,6 +32,7 @@ import re
 import uuid
 from pathlib import Path
 
+import equinox as eqx
 import numpy as np
 import xarray as xr
 
@@ -40,13 +48,17 @@ from rotorjax.dynamics.runup import (
 from rotorjax.dynamics.solve import SolverSettings
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
 from rotorjax.io.results import HDF5Recorder, RunUpResult
-from rotorjax.model.parameter_paths import check_values
+from rotorjax.model.housing_source import as_housing_source
+from rotorjax.model.parameter_paths import check_values, is_housing_path
 
 SPEC_FILE = "sweep.json"
 SUMMARY_FILE = "summary.json"
 STABILITY_FILE = "stability.nc"
 MEMBERS = "members"
+RUNUPS = "runups"
+COUPLINGS = ("rigid", "decoupled", "coupled")
 _MEMBER_FILE = re.compile(r"^member_\d+\.(h5|json)(\.lock|\.tmp)?$")
+_RUNUP_FILE = re.compile(r"^runup_\d+\.h5(\.lock|\.tmp)?$")
 
 
 def parameter_values(parameters: dict, grid: bool = True):
@@ -77,11 +89,68 @@ def member_file(out, i) -> Path:
     return Path(out) / MEMBERS / f"member_{i:05d}.h5"
 
 
-def _spec(model, paths, values, profile, settings, coupling, t_end) -> dict:
+def runup_file(out, j) -> Path:
+    """Run-up ``j`` of a decoupled sweep (shared by the members that differ only in the
+    housing)."""
+    return Path(out) / RUNUPS / f"runup_{j:05d}.h5"
+
+
+def check_sweep_parameters(model, paths, values, coupling="rigid", housing=None):
+    """Check a sweep's paths and values against ``model`` (and the housing design of a
+    decoupled sweep): ``(values, housing design or None)``. Housing paths are refused
+    in rigid and coupled sweeps (there is no housing to compute, or the coupled run
+    takes the model's reduced housing as it is)."""
+    if coupling not in COUPLINGS:
+        raise ValueError(f"coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
+    paths = list(paths)
+    values = np.asarray(values, dtype=float).reshape(-1, len(paths))
+    housing_paths = [p for p in paths if is_housing_path(p)]
+    if housing_paths and coupling == "rigid":
+        raise ValueError(f"{housing_paths[0]}: a housing design field in a rigid sweep, which "
+                         "has no housing to compute; sweep it with coupling='decoupled' (the "
+                         "housing driven by the rigid run-up's shell forces)")
+    if housing_paths and coupling == "coupled":
+        raise ValueError(f"{housing_paths[0]}: housing design fields are not parameters of a "
+                         "coupled sweep (it runs with the model's reduced housing); sweep "
+                         "them with coupling='decoupled'")
+    design = None
+    if coupling == "decoupled":
+        if housing is None:
+            raise ValueError("coupling='decoupled': give housing= (a HousingSource, "
+                             "HousingFrameParams or Housing: the housing the shell forces "
+                             "drive)")
+        design = as_housing_source(housing)
+    elif housing is not None:
+        raise ValueError(f"housing=: only for coupling='decoupled' (this sweep is {coupling})")
+    h = [j for j, p in enumerate(paths) if is_housing_path(p)]
+    m = [j for j, p in enumerate(paths) if not is_housing_path(p)]
+    values = values.copy()
+    if m:
+        values[:, m] = check_values(model, [paths[j] for j in m], values[:, m])
+    if h:
+        values[:, h] = check_values(design, [paths[j] for j in h], values[:, h])
+    return values, design
+
+
+def runup_plan(paths, values):
+    """``(columns, rows, runup_of)``: the columns of the non-housing paths, their distinct
+    rows in order of first appearance (the run-ups) and the run-up of each member."""
+    columns = [j for j, p in enumerate(paths) if not is_housing_path(p)]
+    index, runup_of = {}, []
+    for row in np.asarray(values, dtype=float)[:, columns]:
+        runup_of.append(index.setdefault(tuple(row.tolist()), len(index)))
+    rows = np.array(list(index), dtype=float).reshape(len(index), len(columns))
+    return columns, rows, runup_of
+
+
+def _spec(model, paths, values, profile, settings, coupling, t_end, design=None) -> dict:
     return {"rotorjax_version": __version__, "paths": list(paths),
             "values": np.asarray(values).tolist(), "coupling": coupling, "t_end": t_end,
             "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
-            "solver": settings.as_dict(), "model": describe_pytree(model)}
+            "solver": settings.as_dict(), "model": describe_pytree(model),
+            "housing": None if design is None else {
+                "reduction": design.reduction_options(), "mounts": list(design.mount_names),
+                **describe_pytree(design)}}
 
 
 def _check_spec(out, spec):
@@ -93,24 +162,25 @@ def _check_spec(out, spec):
     except (OSError, ValueError) as error:
         raise RunUpError(f"cannot resume the sweep in {out}: {path} is unreadable "
                          f"({error})") from None
-    for key in ("paths", "values", "coupling", "t_end", "profile", "solver", "model"):
+    for key in ("paths", "values", "coupling", "t_end", "profile", "solver", "model",
+                "housing"):
         if _canonical(stored.get(key)) != _canonical(spec[key]):
             raise RunUpError(f"cannot resume the sweep in {out}: its {key} differs from this "
                              f"sweep's ({_first_difference(stored.get(key), spec[key])})")
 
 
 def _clear_members(out):
-    folder = Path(out) / MEMBERS
     for name in (Path(out) / SUMMARY_FILE, Path(out) / STABILITY_FILE):
         name.unlink(missing_ok=True)
-    if folder.is_dir():
-        for file in folder.iterdir():
-            if _MEMBER_FILE.match(file.name):
-                file.unlink()
+    for folder, pattern in ((Path(out) / MEMBERS, _MEMBER_FILE), (Path(out) / RUNUPS, _RUNUP_FILE)):
+        if folder.is_dir():
+            for file in folder.iterdir():
+                if pattern.match(file.name):
+                    file.unlink()
 
 
 def run_batch(model, paths, values, indices, profile, t_end, settings, coupling, out,
-              progress=False, batch_size=None, compile_cache=None):
+              progress=False, batch_size=None, compile_cache=None, housing=None):
     """Run members ``indices`` (rows of ``values``) as one vmapped batch and summarise
     them: ``[(index, summary entry, regimes, result or None), ...]``.
 
@@ -119,6 +189,12 @@ def run_batch(model, paths, values, indices, profile, t_end, settings, coupling,
     the list is then None (read it from the file). This is the task a Dask worker runs;
     ``compile_cache``: a folder for JAX's persistent compile cache (a restarted worker
     then reuses the compiled solve).
+
+    ``housing`` (a decoupled sweep): ``(design, housing_paths, jobs)``; ``indices`` and
+    ``values`` are then run-ups (``runups/runup_<j>.h5``; ``model`` without its housing,
+    ``coupling`` "rigid") and ``jobs[j]`` lists run-up ``j``'s members as ``(member
+    index, parameters dict, housing values)``; each member's housing is the design with
+    its values, reduced, and driven by the run-up's shell forces.
     """
     import rotorjax  # noqa: F401 -- float64 and the XLA threads, before any JAX work
 
@@ -126,44 +202,70 @@ def run_batch(model, paths, values, indices, profile, t_end, settings, coupling,
         from rotorjax._runtime import enable_compilation_cache
 
         enable_compilation_cache(Path(compile_cache))
-    from rotorjax.analysis.sweep_summary import member_summary
+    from rotorjax.analysis.sweep_summary import member_summaries
     from rotorjax.dynamics.sweep import simulate_sweep
 
     indices = list(indices)
     rows = np.asarray(values, dtype=float)[indices]
+    file = member_file if housing is None else runup_file
     if out is None:
         recorders = [MemoryRecorder() for _ in indices]
     else:
-        files = [member_file(out, i) for i in indices]
+        files = [file(out, i) for i in indices]
         files[0].parent.mkdir(parents=True, exist_ok=True)
+        member_file(out, 0).parent.mkdir(parents=True, exist_ok=True)
         recorders = [HDF5Recorder(f, resume=f.is_file()) for f in files]
     try:
         outcomes = simulate_sweep(model, paths, rows, profile, recorders=recorders,
                                   coupling=coupling, settings=settings, t_end=t_end,
                                   progress=progress, batch_size=batch_size,
-                                  where=[f"member {i}" if out is None else str(member_file(
-                                      out, i)) for i in indices])
+                                  where=[f"member {i}" if out is None else str(file(out, i))
+                                         for i in indices])
     finally:
         for recorder in recorders:
             if out is not None:
                 recorder.close()
+    reduced = {}  # housing values -> (housing, reduced housing), once per distinct set
     done = []
     for k, i in enumerate(indices):
         if out is None:
             result = RunUpResult.from_memory(recorders[k], outcomes[k])
         else:
-            result = RunUpResult.load(member_file(out, i))
-        entry, regimes = member_summary(result, dict(zip(paths, rows[k].tolist())))
-        if out is not None:
-            member_file(out, i).with_suffix(".json").write_text(json.dumps(entry, indent=2))
-        done.append((i, entry, regimes, result if out is None else None))
+            result = RunUpResult.load(file(out, i))
+        if housing is None:
+            members = [(i, dict(zip(paths, rows[k].tolist())), None)]
+            entries = member_summaries(result, [members[0][1]])
+        else:
+            members = housing[2][i]
+            entries = member_summaries(result, [m[1] for m in members],
+                                       [_member_housing(housing, m[2], reduced)
+                                        for m in members])
+        for (member, _, _), (entry, regimes) in zip(members, entries):
+            if housing is not None:
+                entry["runup"] = i
+            if out is not None:
+                member_file(out, member).with_suffix(".json").write_text(
+                    json.dumps(entry, indent=2))
+            done.append((member, entry, regimes, result if out is None else None))
     return done
+
+
+def _member_housing(housing, values, cache):
+    """``(housing, reduced housing)`` of the design with ``values`` at the housing paths."""
+    from rotorjax.model.parameter_paths import set_parameters
+    from rotorjax.reduction.housing import reduce_housing_source
+
+    design, paths, _ = housing
+    key = tuple(np.asarray(values, dtype=float).tolist())
+    if key not in cache:
+        variant = set_parameters(design, paths, values) if paths else design
+        cache[key] = reduce_housing_source(variant)
+    return cache[key]
 
 
 def _as_numpy(tree):
     """Leaves as numpy arrays: a model shipped to a worker is rebuilt there with float64
     (a JAX array unpickled before rotorjax enabled float64 would become float32)."""
-    import equinox as eqx
     import jax
 
     return jax.tree_util.tree_map(lambda a: np.asarray(a) if eqx.is_array(a) else a, tree)
@@ -178,6 +280,7 @@ def sweep(
     grid: bool = True,
     settings: SolverSettings | None = None,
     coupling: str = "rigid",
+    housing=None,
     out: str | Path | None = None,
     resume: bool = False,
     progress: bool = True,
@@ -191,13 +294,22 @@ def sweep(
         parameters: ``{path: values}``; paths as in model files
             (``bearings.inner.clearance`` every bearing, ``bearings[0].inner.clearance``
             one, ``rotor.unbalances[1].mass_radius``, ...; ``rotorjax.parameter_paths``
-            lists a model's).
+            lists a model's); in a decoupled sweep also the housing's design fields
+            (``housing.params.neck_width_x``, ...; ``rotorjax.parameter_paths(design)``).
         grid: every combination of the values (True) or one member per row (False: a
             list of points, e.g. a Latin hypercube; every list of one length).
-        profile, t_end, settings, coupling: as for :func:`rotorjax.run_up`.
+        profile, t_end, settings: as for :func:`rotorjax.run_up`.
+        coupling: ``"rigid"``, ``"coupled"`` (as for :func:`rotorjax.run_up`) or
+            ``"decoupled"``: rigid-shell run-ups whose shell forces then drive the
+            housing of ``housing``, one run-up per distinct set of the non-housing
+            values (module docstring).
+        housing: the housing design of a decoupled sweep (a
+            :class:`rotorjax.HousingSource`, or a ``HousingFrameParams`` or ``Housing``
+            reduced with ``reduce_housing``'s defaults).
         out: the sweep's folder (module docstring); None keeps everything in memory.
         resume: continue the sweep in ``out`` (same parameters, model, profile, solver).
-        batch_size: members per vmapped batch (default: all in one).
+        batch_size: members (run-ups, for a decoupled sweep) per vmapped batch (default:
+            all in one).
         client: a ``dask.distributed.Client``: each batch is one task on its cluster
             (needs ``out``, a folder every worker can write).
 
@@ -208,34 +320,55 @@ def sweep(
     settings = SolverSettings() if settings is None else settings
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
     paths, values = parameter_values(parameters, grid)
-    values = check_values(model, paths, values)
+    values, design = check_sweep_parameters(model, paths, values, coupling, housing)
     if resume and out is None:
         raise RunUpError("resume=True needs out= (the folder of the sweep to continue)")
     if client is not None and out is None:
         raise ValueError("client=: a distributed sweep needs out= (a folder every worker "
                          "can write)")
-    size = len(values) if batch_size is None else int(batch_size)
+    jobs = None
+    runup_paths, runup_values, runup_model, runup_coupling = paths, values, model, coupling
+    if design is not None:
+        columns, runup_values, runup_of = runup_plan(paths, values)
+        runup_paths = [paths[j] for j in columns]
+        housing_paths = [p for p in paths if is_housing_path(p)]
+        h = [j for j, p in enumerate(paths) if is_housing_path(p)]
+        jobs = {j: [] for j in range(len(runup_values))}
+        for i, j in enumerate(runup_of):
+            jobs[j].append((i, dict(zip(paths, values[i].tolist())), values[i, h]))
+        # the rigid-shell run-up: the model without its housing (as `rotorjax run-up
+        # --coupling decoupled` runs it)
+        runup_model = eqx.tree_at(lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
+        runup_coupling = "rigid"
+    size = len(runup_values) if batch_size is None else int(batch_size)
     if size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
-    batches = [list(range(a, min(a + size, len(values)))) for a in range(0, len(values), size)]
+    n = len(runup_values)
+    batches = [list(range(a, min(a + size, n))) for a in range(0, n, size)]
     if out is not None:
         out = Path(out)
-        spec = _spec(model, paths, values, profile, settings, coupling, t_end)
+        spec = _spec(model, paths, values, profile, settings, coupling, t_end, design)
         if resume:
             _check_spec(out, spec)
         else:
             out.mkdir(parents=True, exist_ok=True)
             _clear_members(out)
             (out / SPEC_FILE).write_text(json.dumps(spec, indent=2))
-    args = (paths, values)
+
+    def housing_of(batch):
+        return None if jobs is None else (design, housing_paths, {j: jobs[j] for j in batch})
+
+    args = (runup_paths, runup_values)
     if client is None:
         done = []
         for batch in batches:
-            done += run_batch(model, *args, batch, profile, t_end, settings, coupling, out,
-                              progress=progress, batch_size=size)
+            done += run_batch(runup_model, *args, batch, profile, t_end, settings,
+                              runup_coupling, out, progress=progress, batch_size=size,
+                              housing=housing_of(batch))
     else:
-        done = _run_on_cluster(client, _as_numpy(model), args, batches, _as_numpy(profile), t_end,
-                               settings, coupling, out, size, progress)
+        done = _run_on_cluster(client, _as_numpy(runup_model), args, batches,
+                               _as_numpy(profile), t_end, settings, runup_coupling, out, size,
+                               progress, lambda batch: _as_numpy(housing_of(batch)))
     done.sort(key=lambda d: d[0])
     result = SweepResult(paths, values, [d[1] for d in done], [d[2] for d in done],
                          [d[3] for d in done] if out is None else None, out)
@@ -245,7 +378,7 @@ def sweep(
 
 
 def _run_on_cluster(client, model, args, batches, profile, t_end, settings, coupling, out,
-                    size, progress):
+                    size, progress, housing_of):
     import jax
     from dask.distributed import as_completed
     from tqdm.auto import tqdm
@@ -253,11 +386,12 @@ def _run_on_cluster(client, model, args, batches, profile, t_end, settings, coup
     cache = jax.config.jax_compilation_cache_dir
     token = uuid.uuid4().hex[:8]
     futures = [client.submit(run_batch, model, *args, batch, profile, t_end, settings,
-                             coupling, str(out), False, size, cache,
+                             coupling, str(out), False, size, cache, housing_of(batch),
                              key=f"rotorjax-sweep-{token}-batch-{k}", pure=False)
                for k, batch in enumerate(batches)]
     done = []
-    with tqdm(total=sum(map(len, batches)), disable=not progress, unit="member",
+    total = sum(map(len, batches)) if housing_of(batches[0]) is None else None
+    with tqdm(total=total, disable=not progress, unit="member",
               desc="sweep (dask)") as bar:
         for future in as_completed(futures):
             part = future.result()
@@ -268,12 +402,15 @@ def _run_on_cluster(client, model, args, batches, profile, t_end, settings, coup
 
 class SweepResult:
     """A sweep: its parameters, the per-member summary table and regimes, the members'
-    run-ups (in memory, or the files of its folder)."""
+    run-ups (in memory, or the files of its folder; in a decoupled sweep, members that
+    differ only in the housing share one run-up, their entries' ``runup``)."""
 
     def __init__(self, paths, values, entries, regimes, results=None, out=None):
         self.paths = list(paths)
         self.values = np.asarray(values, dtype=float).reshape(-1, len(self.paths))
         self.summary = list(entries)
+        self.runups = ([e["runup"] for e in self.summary]
+                       if self.summary and all("runup" in e for e in self.summary) else None)
         self._regimes = list(regimes)
         self._results = results
         self.out = None if out is None else Path(out)
@@ -293,26 +430,21 @@ class SweepResult:
         """Member ``i``'s run-up."""
         if self._results is not None:
             return self._results[i]
+        if self.runups is not None:
+            return RunUpResult.load(runup_file(self.out, self.runups[i]))
         return RunUpResult.load(member_file(self.out, i))
 
     def table(self):
         """The summary as a ``pandas.DataFrame``, one row per member: the parameters,
-        status, Sub onsets, Sub 2 frequencies and band, eccentricities, steps."""
+        status, Sub onsets, Sub 2 frequencies and band, eccentricities, steps; in a
+        decoupled sweep also its run-up, the largest housing peaks
+        (``housing_peak<k>_order``, ``_frequency_hz``, ``_amplitude_C_o``, ``_speed_hz``,
+        ``_mode``, ``_mode_frequency_hz``) and the shell deformations per bearing."""
         import pandas as pd
 
-        rows = []
-        for entry in self.summary:
-            row = dict(entry["parameters"])
-            for key, value in entry.items():
-                if key == "parameters" or isinstance(value, dict):
-                    continue
-                if key == "sub2_band_hz":
-                    low, high = value if value else (None, None)
-                    row["sub2_band_low_hz"], row["sub2_band_high_hz"] = low, high
-                else:
-                    row[key] = value
-            rows.append(row)
-        return pd.DataFrame(rows).rename_axis("member")
+        from rotorjax.analysis.sweep_summary import table_row
+
+        return pd.DataFrame([table_row(e) for e in self.summary]).rename_axis("member")
 
     @property
     def stability(self) -> xr.Dataset:

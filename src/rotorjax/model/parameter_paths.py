@@ -7,12 +7,20 @@ file (rotorjax.io.config): ``bearings[0].inner.clearance``, ``rotor.unbalances[1
 ``bearings.inner.clearance`` is the inner clearance of every bearing, set to one value.
 Only float leaves are parameters; node numbers, ``n_modes`` and names are structure.
 
+The housing's design fields are paths of a :class:`rotorjax.model.housing_source.HousingSource`
+(the functions below take one in place of the model): ``housing.params.neck_width_x``,
+``housing.params.shell_z[1]``, ``housing.params.turbine_material.E`` (the built-in
+frame's ``[housing] params``), or ``housing.damping_ratio`` and
+``housing.mounts.<name>.stiffness`` (its three springs) of a housing given as it is.
+A model itself has no housing paths: it holds its housing already reduced.
+
 :func:`parameter_paths` lists the paths a model has; :func:`resolve` turns a path into
 the leaves it sets (a :class:`ParameterPathError` names a bad path and the nearest
 valid ones); :func:`set_parameters` returns the model with new values, jit-, vmap- and
 grad-able in the values (``eqx.tree_at``, no constructor runs).
 """
 
+import dataclasses
 import difflib
 import re
 from typing import NamedTuple
@@ -20,6 +28,8 @@ from typing import NamedTuple
 import equinox as eqx
 import jax.numpy as jnp
 import numpy as np
+
+from rotorjax.model.housing_source import HousingSource
 
 
 class ParameterPathError(ValueError):
@@ -53,8 +63,43 @@ def _array(base, tokens, steps, value):
             for i in range(int(np.size(value)))]
 
 
+def _housing_leaves(design) -> list[Leaf]:
+    """Every design field of a :class:`HousingSource` in model-file spelling."""
+    if design.params is None:
+        out = _scalar("housing.damping_ratio", [("housing", None), ("damping_ratio", None)],
+                      ["housing", "damping_ratio"])
+        stiffness = design.housing.mount_stiffness
+        if not design.mount_names:
+            return out + _array("housing.mount_stiffness",
+                                [("housing", None), ("mount_stiffness", None)],
+                                ["housing", "mount_stiffness"], stiffness)
+        for k, name in enumerate(design.mount_names):  # one path, its three springs
+            path = f"housing.mounts.{name}.stiffness"
+            out += [Leaf(path, (("housing", None), ("mounts", None), (name, None),
+                                ("stiffness", None)), ("housing", "mount_stiffness"), 3 * k + d)
+                    for d in range(3)]
+        return out
+    out = []
+    for field in dataclasses.fields(design.params):
+        name, value = field.name, getattr(design.params, field.name)
+        base, tokens = f"housing.params.{name}", [("housing", None), ("params", None)]
+        if name == "clamped":
+            continue
+        if isinstance(value, eqx.Module):  # a Material
+            for key in ("E", "G", "rho"):
+                out += _scalar(f"{base}.{key}", [*tokens, (name, None), (key, None)],
+                               ["params", name, key])
+        elif np.ndim(value) == 0:
+            out += _scalar(base, [*tokens, (name, None)], ["params", name])
+        else:
+            out += _array(base, [*tokens, (name, None)], ["params", name], value)
+    return out
+
+
 def _leaves(model) -> list[Leaf]:
-    """Every float parameter of ``model`` in model-file spelling."""
+    """Every float parameter of ``model`` (or of a housing design) in model-file spelling."""
+    if isinstance(model, HousingSource):
+        return _housing_leaves(model)
     out = _scalar("model.gravity", [("model", None), ("gravity", None)], ["gravity"])
     rotor = model.rotor
     shaft = getattr(rotor, "shaft", None)
@@ -93,7 +138,7 @@ def _general(path: str) -> str:
 def parameter_paths(model, every: bool = True) -> list[str]:
     """The parameter paths of ``model``: fully indexed, and (``every``) the index-free
     forms that set every item of a list at once."""
-    concrete = [leaf.path for leaf in _leaves(model)]
+    concrete = list(dict.fromkeys(leaf.path for leaf in _leaves(model)))
     if not every:
         return concrete
     general = list(dict.fromkeys(_general(p) for p in concrete))
@@ -119,10 +164,20 @@ def _matches(query, tokens) -> bool:
         qn == tn and (qi is None or qi == ti) for (qn, qi), (tn, ti) in zip(query, tokens))
 
 
+def is_housing_path(path) -> bool:
+    """Whether ``path`` names a housing design field (``housing.params.neck_width_x``)."""
+    return isinstance(path, str) and re.match(r"^housing(\[\d+\])?(\.|$)", path) is not None
+
+
 def resolve(model, path: str) -> list[Leaf]:
     """The leaves ``path`` sets (several for an index-free list path). Raises
     :class:`ParameterPathError` naming the path and the nearest valid ones."""
     query = _parse(path)
+    if is_housing_path(path) and not isinstance(model, HousingSource):
+        raise ParameterPathError(f"parameter path {path!r}: a housing design field is not a "
+                                 "field of the model (it holds its housing already reduced); "
+                                 "sweep it with coupling='decoupled' and housing= (a "
+                                 "HousingSource)")
     found = [leaf for leaf in _leaves(model) if _matches(query, leaf.tokens)]
     if not found:
         valid = parameter_paths(model)
@@ -145,10 +200,11 @@ def resolve_all(model, paths) -> list[list[Leaf]]:
     seen = {}
     for path, leaves in zip(paths, resolved):
         for leaf in leaves:
-            if leaf.path in seen:
-                raise ParameterPathError(f"parameter paths {seen[leaf.path]!r} and {path!r} "
+            key = (leaf.steps, leaf.element)
+            if key in seen:
+                raise ParameterPathError(f"parameter paths {seen[key]!r} and {path!r} "
                                          f"both set {leaf.path}")
-            seen[leaf.path] = path
+            seen[key] = path
     return resolved
 
 
@@ -162,8 +218,10 @@ def current_values(model, paths) -> np.ndarray:
     return np.asarray(values)
 
 
-MAY_BE_ZERO = ("gravity", "mass_radius")
-"""Keys whose values may be 0 (no gravity, a balanced rotor); ``phase`` may be anything."""
+MAY_BE_ZERO = ("gravity", "mass_radius", "damping_ratio", "compressor_added_mass",
+               "turbine_added_mass", "turbine_added_inertia")
+"""Keys whose values may be 0 (no gravity, a balanced rotor, an undamped housing, no
+added mass); ``phase`` may be anything."""
 ANY_SIGN = ("phase",)
 
 

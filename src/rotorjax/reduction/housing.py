@@ -141,3 +141,11 @@ def reduce_housing(housing, cutoff_hz=DEFAULT_CUTOFF_HZ, n_modes=None,
         bearing_names=housing.bearing_names,
         probe_names=housing.probe_names,
     )
+
+
+def reduce_housing_source(design) -> tuple:
+    """``(housing, reduced)`` of a :class:`rotorjax.model.housing_source.HousingSource`:
+    its unreduced housing and its reduction with the design's options (those of the
+    model file's ``[housing]`` table), as a model file reduces it."""
+    housing = design.build()
+    return housing, reduce_housing(housing, **design.reduction_options())
