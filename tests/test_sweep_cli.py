@@ -62,6 +62,12 @@ def test_sweep_command_member_with_the_preset_values_equals_the_run_up_command(t
     (["--param", "model.gravity=0,9.81", "--workers", "2", "--scheduler", "tcp://x:1"],
      "Error: --workers/--scheduler: give one of them"),
     ([], "Error: --param: give at least one"),
+    (["--param", "housing.params.neck_width_x=0.02,0.03"], "Error: --param: housing.params."
+     "neck_width_x: a housing design field in a rigid sweep, which has no housing to compute"),
+    (["--coupling", "decoupled", "--param", "housing.params.neck_widht_x=0.02,0.03"],
+     "nearest valid: housing.params.neck_width_x"),
+    (["--coupling", "loose", "--param", "model.gravity=0,9.81"],
+     "Error: --coupling: choose from rigid, decoupled, coupled"),
 ])
 def test_sweep_command_bad_input_is_one_line_and_exit_2(tmp_path, args, message):
     result = runner.invoke(app, ["sweep", "--out", str(tmp_path / "o"), *args])
@@ -84,3 +90,21 @@ def test_sweep_file_reads_lists_and_ranges(tmp_path):
     result = runner.invoke(app, ["sweep", "--sweep-file", str(file), "--out",
                                  str(tmp_path / "o")])
     assert result.exit_code == 2 and "quote a path with dots" in result.output
+
+
+def test_sweep_command_decoupled_over_a_housing_field_runs_the_run_up_once(tmp_path):
+    out = tmp_path / "housing"
+    result = runner.invoke(app, ["sweep", "--coupling", "decoupled", "--param",
+                                 "housing.params.neck_width_x=0.02:0.026:2", "--t-end", T_END,
+                                 "--out", str(out), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    assert "2 members (2 ok, 1 run-ups)" in result.output
+    assert sorted(p.name for p in (out / "runups").iterdir()) == ["runup_00000.h5"]
+    members = json.loads((out / "summary.json").read_text())["members"]
+    assert [m["parameters"] for m in members] == [{"housing.params.neck_width_x": 0.02},
+                                                  {"housing.params.neck_width_x": 0.026}]
+    assert [m["runup"] for m in members] == [0, 0]
+    assert members[0]["n_steps"] == members[1]["n_steps"]
+    # one segment (0 -> 7 Hz) is shorter than one STFT window: the entry says so
+    assert all("housing_error" in m or "housing_peaks" in m for m in members)
+    assert json.loads((out / "sweep.json").read_text())["coupling"] == "decoupled"
