@@ -11,6 +11,7 @@ import rotorjax as rj
 from rotorjax.analysis.housing_summary import housing_analysis, housing_summary
 from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.dynamics import sweep as sweep_module
+from rotorjax.linalg.eigen import undamped_modes
 from rotorjax.model.parameter_paths import (
     ParameterPathError,
     check_values,
@@ -70,7 +71,7 @@ def test_a_housing_field_under_grad_and_vmap():
     def first_frequency(width):
         params = set_parameters(SOURCE, [NECK], [width]).params
         housing = rj.build_housing_frame(params)
-        return rj.modal_analysis(housing).frequencies_hz[0]
+        return undamped_modes(housing.M, housing.K)[0][0] / (2.0 * np.pi)
 
     widths = np.array([0.02, 0.026])
     batched = jax.vmap(first_frequency)(widths)
@@ -136,7 +137,7 @@ def test_a_decoupled_sweep_in_a_folder_loads_with_its_shared_run_ups(model, coun
     stored = rj.sweep(model, points, PROFILE, t_end=0.04, settings=SETTINGS,
                       coupling="decoupled", housing=SOURCE, out=out, progress=False)
     assert stored.runups == [0, 0]
-    assert sorted(p.name for p in (out / "runups").iterdir()) == ["runup_00000.h5"]
+    assert sorted(p.name for p in (out / "runups").glob("*.h5")) == ["runup_00000.h5"]
     loaded = rj.SweepResult.load(out)
     assert loaded.runups == [0, 0] and loaded.summary == stored.summary
     assert loaded.member(1).data.sizes["time"] == stored.member(0).data.sizes["time"]

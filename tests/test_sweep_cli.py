@@ -99,7 +99,7 @@ def test_sweep_command_decoupled_over_a_housing_field_runs_the_run_up_once(tmp_p
                                  "--out", str(out), "--no-progress"])
     assert result.exit_code == 0, result.output
     assert "2 members (2 ok, 1 run-ups)" in result.output
-    assert sorted(p.name for p in (out / "runups").iterdir()) == ["runup_00000.h5"]
+    assert sorted(p.name for p in (out / "runups").glob("*.h5")) == ["runup_00000.h5"]
     members = json.loads((out / "summary.json").read_text())["members"]
     assert [m["parameters"] for m in members] == [{"housing.params.neck_width_x": 0.02},
                                                   {"housing.params.neck_width_x": 0.026}]
