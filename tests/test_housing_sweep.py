@@ -135,7 +135,8 @@ def test_a_decoupled_sweep_in_a_folder_loads_with_its_shared_run_ups(model, coun
     out = tmp_path / "sweep"
     points = {NECK: POINTS[NECK]}  # the housing only: one run-up
     stored = rj.sweep(model, points, PROFILE, t_end=0.04, settings=SETTINGS,
-                      coupling="decoupled", housing=SOURCE, out=out, progress=False)
+                      coupling="decoupled", housing=SOURCE, out=out, progress=False,
+                      batch_size=2)  # the compiled batch of the sweep above
     assert stored.runups == [0, 0]
     assert sorted(p.name for p in (out / "runups").glob("*.h5")) == ["runup_00000.h5"]
     loaded = rj.SweepResult.load(out)
