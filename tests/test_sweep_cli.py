@@ -92,6 +92,7 @@ def test_sweep_file_reads_lists_and_ranges(tmp_path):
     assert result.exit_code == 2 and "quote a path with dots" in result.output
 
 
+@pytest.mark.slow
 def test_sweep_command_decoupled_over_a_housing_field_runs_the_run_up_once(tmp_path):
     out = tmp_path / "housing"
     result = runner.invoke(app, ["sweep", "--coupling", "decoupled", "--param",
