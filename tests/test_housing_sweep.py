@@ -53,9 +53,11 @@ def counted(model):
 def test_housing_paths_are_spelled_as_in_model_files():
     paths = parameter_paths(SOURCE)
     assert {NECK, "housing.params.shell_z", "housing.params.shell_z[1]",
-            "housing.params.turbine_material.E", "housing.params.damping_ratio",
-            "housing.params.mount_stiffness"} <= set(paths)
-    assert not any("clamped" in p for p in paths)
+            "housing.params.turbine_material.E", "housing.params.damping_ratio"} <= set(paths)
+    assert not any("clamped" in p or "mount" in p for p in paths)  # a clamped frame
+    unclamped = parameter_paths(rj.HousingSource(params=rj.HousingFrameParams(clamped=False)))
+    assert {"housing.params.mount_stiffness",
+            "housing.params.mount_rotational_stiffness"} <= set(unclamped)
     mounted = rj.HousingSource(housing=make_housing(mount_dofs=(0, 1, 2),
                                                     mount_stiffness=[1e9] * 3),
                                mount_names=("inlet",))
@@ -164,6 +166,10 @@ def test_bad_housing_paths_are_one_clear_error(model):
                  coupling="decoupled", housing=SOURCE, progress=False)
     with pytest.raises(ParameterPathError, match="not a field of the model"):
         set_parameters(model, [NECK], [0.02])
+    with pytest.raises(ParameterPathError, match="the frame housing is clamped"):
+        check_values(SOURCE, ["housing.params.mount_stiffness"], [[2e9]])
+    unclamped = rj.HousingSource(params=rj.HousingFrameParams(clamped=False))
+    assert check_values(unclamped, ["housing.params.mount_stiffness"], [[2e9]]).shape == (1, 1)
     with pytest.raises(ValueError, match="must be > 0"):
         rj.sweep(model, {NECK: [0.02, -0.01]}, PROFILE, coupling="decoupled", housing=SOURCE,
                  progress=False)

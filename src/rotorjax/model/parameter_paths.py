@@ -50,6 +50,7 @@ class Leaf(NamedTuple):
 
 
 _FILM_KEYS = ("radius", "length", "clearance", "viscosity")
+_FRAME_MOUNTS = ("mount_stiffness", "mount_rotational_stiffness")
 _SHAFT_ARRAYS = ("nodes", "outer_diameters", "inner_diameters")
 _TOKEN = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
 
@@ -83,8 +84,8 @@ def _housing_leaves(design) -> list[Leaf]:
     for field in dataclasses.fields(design.params):
         name, value = field.name, getattr(design.params, field.name)
         base, tokens = f"housing.params.{name}", [("housing", None), ("params", None)]
-        if name == "clamped":
-            continue
+        if name == "clamped" or (design.params.clamped and name in _FRAME_MOUNTS):
+            continue  # structure; the mounts of a clamped frame are not used
         if isinstance(value, eqx.Module):  # a Material
             for key in ("E", "G", "rho"):
                 out += _scalar(f"{base}.{key}", [*tokens, (name, None), (key, None)],
@@ -179,6 +180,11 @@ def resolve(model, path: str) -> list[Leaf]:
                                  "sweep it with coupling='decoupled' and housing= (a "
                                  "HousingSource)")
     found = [leaf for leaf in _leaves(model) if _matches(query, leaf.tokens)]
+    if not found and isinstance(model, HousingSource) and model.params is not None and \
+            model.params.clamped and query[-1][0] in _FRAME_MOUNTS:
+        raise ParameterPathError(f"parameter path {path!r}: the frame housing is clamped "
+                                 "(params.clamped), so its mounts are not used; unclamp it "
+                                 "(clamped = false in [housing] params) to vary them")
     if not found:
         valid = parameter_paths(model)
         near = difflib.get_close_matches(path, valid, n=3, cutoff=0.5) or valid[:3]
