@@ -180,14 +180,13 @@ def test_bad_housing_paths_are_one_clear_error(model):
 def test_a_model_file_gives_its_housing_source_reduced_as_the_file_reduces_it(tmp_path):
     from pathlib import Path
 
-    from rotorjax.io.config import load_model_file
+    from rotorjax.io.config import load_model_file_and_source
 
     example = Path(__file__).parents[1] / "examples" / "turbocharger_housing.toml"
     text = example.read_text().replace('builtin = "passenger-car"', 'builtin = "passenger-car"\n'
                                        'n_modes = 6\nparams = { neck_wall = 0.004 }')
     (tmp_path / "model.toml").write_text(text)
-    loaded = load_model_file(tmp_path / "model.toml")
-    source = loaded.housing_source
+    loaded, source = load_model_file_and_source(tmp_path / "model.toml")
     assert source.n_modes == 6 and float(source.params.neck_wall) == 0.004
     housing, reduced = rj.reduce_housing_source(source)
     np.testing.assert_array_equal(housing.K, loaded.housing.K)

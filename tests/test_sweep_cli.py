@@ -109,3 +109,14 @@ def test_sweep_command_decoupled_over_a_housing_field_runs_the_run_up_once(tmp_p
     # one segment (0 -> 7 Hz) is shorter than one STFT window: the entry says so
     assert all("housing_error" in m or "housing_peaks" in m for m in members)
     assert json.loads((out / "sweep.json").read_text())["coupling"] == "decoupled"
+
+
+def test_sweep_command_decoupled_needs_a_housing_in_the_model_file(tmp_path):
+    from pathlib import Path
+
+    example = Path(__file__).parents[1] / "examples" / "turbocharger.toml"  # no [housing]
+    result = runner.invoke(app, ["sweep", "--config", str(example), "--coupling", "decoupled",
+                                 "--param", "housing.params.neck_width_x=0.02,0.03", "--out",
+                                 str(tmp_path / "o")])
+    assert result.exit_code == 2, result.output
+    assert "Error: --coupling: no housing in turbocharger.toml" in result.output

@@ -104,6 +104,29 @@ def _client(workers, scheduler):
         fail(f"--scheduler: cannot connect to {scheduler}: {error}")
 
 
+def _model_and_source(preset, config, coupling):
+    """The model of ``--preset`` or ``--config`` and, for ``--coupling decoupled``, what
+    its housing is made from (the preset's frame, or the model file's ``[housing]``,
+    which it must have); None otherwise."""
+    import rotorjax as rj
+    from rotorjax.cli import _turbocharger
+
+    if config is None or coupling == "rigid":  # decoupled: the run-ups need no reduced housing
+        model = _turbocharger(preset, config, with_housing=coupling == "coupled")[0]
+        return model, (rj.HousingSource(params=rj.HousingFrameParams())
+                       if coupling == "decoupled" else None)
+    from rotorjax.io.config import ConfigError, load_model_file_and_source
+
+    try:
+        loaded, source = load_model_file_and_source(config)
+    except (ConfigError, OSError) as error:
+        fail(f"--config: {error}")
+    if loaded.housing is None:
+        fail(f"--coupling: no housing in {config.name}: add a [housing] table (see "
+             "rotorjax.io.config) for --coupling decoupled or coupled")
+    return loaded.model, source if coupling == "decoupled" else None
+
+
 def sweep_command(
     param: Annotated[list[str] | None, typer.Option(
         help="PATH=START:STOP:N or PATH=V1,V2,... (repeat for a grid); paths as in model "
@@ -156,7 +179,7 @@ def sweep_command(
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
-    from rotorjax.cli import _output_folder, _turbocharger, check_run_flags, run_errors
+    from rotorjax.cli import _output_folder, check_run_flags, run_errors
     from rotorjax.io.sweeps import check_sweep_parameters, parameter_values
     from rotorjax.plots.sweep import plot_sweep
 
@@ -178,13 +201,7 @@ def sweep_command(
         fail(f"--solver: {error}")
     if coupling not in COUPLINGS:
         fail(f"--coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
-    # decoupled: the run-ups need no reduced housing; a model file must have a housing
-    loaded = _turbocharger(preset, config, with_housing=coupling == "coupled" or (
-        coupling == "decoupled" and config is not None))
-    model, design = loaded[0], None
-    if coupling == "decoupled":
-        design = loaded[3] if len(loaded) > 3 and loaded[3] is not None else \
-            rj.HousingSource(params=rj.HousingFrameParams())  # the preset's housing
+    model, design = _model_and_source(preset, config, coupling)
     try:
         paths, values = parameter_values(parameters, grid)
         check_sweep_parameters(model, paths, values, coupling, design)

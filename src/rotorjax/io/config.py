@@ -97,16 +97,14 @@ class ModelFile(NamedTuple):
 
     ``model``: the turbocharger, its ``housing`` the reduced housing (or None);
     ``housing``: the unreduced :class:`rotorjax.Housing` (mode labels and plots), or None;
-    ``housing_mass_kg``: the total mass of the housing's full model, or None;
-    ``housing_source``: what the housing is made from, with the file's reduction
-    options (:class:`rotorjax.HousingSource`: the design fields a decoupled sweep
-    varies), or None.
+    ``housing_mass_kg``: the total mass of the housing's full model, or None.
+    What the housing is made from (the design fields a decoupled sweep varies) comes
+    with :func:`load_model_file_and_source`.
     """
 
     model: Turbocharger
     housing: Housing | None
     housing_mass_kg: float | None
-    housing_source: HousingSource | None = None
 
 
 # --- the schema of the rotor, bearing, probe and model tables ---------------------------
@@ -585,6 +583,13 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
 
     ``folder``: where relative file names (``housing.fe_file``) are resolved.
     """
+    return model_file_and_source_from_dict(config, folder)[0]
+
+
+def model_file_and_source_from_dict(config: dict, folder=".") -> tuple:
+    """``(ModelFile, housing source or None)``: :func:`model_file_from_dict` and the
+    :class:`rotorjax.HousingSource` of its ``[housing]`` table (with its reduction
+    options)."""
     check_model_tables(config)
     rotor_table = _get(config, "rotor", "model file")
     material = _build("rotor.material", Material, dict(_get(rotor_table, "material", "rotor")))
@@ -625,7 +630,7 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         "gravity": float(options.get("gravity", GRAVITY)),
         "housing": reduced,
     })
-    return ModelFile(model, housing, mass, design)
+    return ModelFile(model, housing, mass), design
 
 
 def model_from_dict(config: dict, folder=".") -> Turbocharger:
@@ -635,6 +640,13 @@ def model_from_dict(config: dict, folder=".") -> Turbocharger:
 
 def load_model_file(path) -> ModelFile:
     """Read a model TOML file (see the module docstring); relative paths start at its folder."""
+    return load_model_file_and_source(path)[0]
+
+
+def load_model_file_and_source(path) -> tuple:
+    """``(ModelFile, housing source or None)`` of a model TOML file: :func:`load_model_file`
+    and what its housing is made from (:class:`rotorjax.HousingSource`, the design fields
+    of a decoupled sweep, with the file's reduction options)."""
     path = Path(path)
     try:
         config = tomllib.loads(path.read_bytes().decode("utf-8"))
@@ -645,7 +657,7 @@ def load_model_file(path) -> ModelFile:
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from error
     try:
-        return model_file_from_dict(config, path.parent)
+        return model_file_and_source_from_dict(config, path.parent)
     except ConfigError as error:
         raise ConfigError(f"{path.name}: {error}") from None
 
