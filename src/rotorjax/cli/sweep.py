@@ -15,15 +15,11 @@ from typing import Annotated
 import numpy as np
 import typer
 
-ROTOR_PRESETS = ("passenger-car",)
-COUPLINGS = ("rigid", "decoupled", "coupled")
-
-
-def fail(message, code=2):
-    """rotorjax.cli.fail (imported when called: rotorjax.cli imports this module)."""
-    from rotorjax.cli import fail as cli_fail
-
-    cli_fail(message, code)
+from rotorjax.cli.application import fail, run_errors
+from rotorjax.cli.inputs import ROTOR_PRESETS, check_run_flags
+from rotorjax.cli.inputs import output_folder as _output_folder
+from rotorjax.cli.inputs import turbocharger as _turbocharger
+from rotorjax.dynamics.coupling import Coupling
 
 
 def parse_values(text: str, where: str) -> list[float]:
@@ -109,12 +105,12 @@ def _model_and_source(preset, config, coupling):
     its housing is made from (the preset's frame, or the model file's ``[housing]``,
     which it must have); None otherwise."""
     import rotorjax as rj
-    from rotorjax.cli import _turbocharger
 
-    if config is None or coupling == "rigid":  # decoupled: the run-ups need no reduced housing
-        model = _turbocharger(preset, config, with_housing=coupling == "coupled")[0]
+    # decoupled: the run-ups need no reduced housing (the preset is built without it)
+    if config is None or coupling is Coupling.RIGID:
+        model = _turbocharger(preset, config, with_housing=coupling is Coupling.COUPLED)[0]
         return model, (rj.HousingSource(params=rj.HousingFrameParams())
-                       if coupling == "decoupled" else None)
+                       if coupling is Coupling.DECOUPLED else None)
     from rotorjax.io.config import ConfigError, load_model_file_and_source
 
     try:
@@ -124,7 +120,7 @@ def _model_and_source(preset, config, coupling):
     if loaded.housing is None:
         fail(f"--coupling: no housing in {config.name}: add a [housing] table (see "
              "rotorjax.io.config) for --coupling decoupled or coupled")
-    return loaded.model, source if coupling == "decoupled" else None
+    return loaded.model, source if coupling is Coupling.DECOUPLED else None
 
 
 def sweep_command(
@@ -179,7 +175,6 @@ def sweep_command(
     its status is in summary.json), 1 results could not be written, 2 bad input,
     130 interrupted (continue with --resume)."""
     import rotorjax as rj
-    from rotorjax.cli import _output_folder, check_run_flags, run_errors
     from rotorjax.io.sweeps import check_sweep_parameters, parameter_values
     from rotorjax.plots.sweep import plot_sweep
 
@@ -199,8 +194,10 @@ def sweep_command(
         settings = rj.SolverSettings(solver=solver, rtol=rtol, atol=atol)
     except ValueError as error:
         fail(f"--solver: {error}")
-    if coupling not in COUPLINGS:
-        fail(f"--coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
+    try:
+        coupling = Coupling.parse(coupling, "--coupling")
+    except ValueError as error:
+        fail(str(error))
     model, design = _model_and_source(preset, config, coupling)
     try:
         paths, values = parameter_values(parameters, grid)

@@ -37,6 +37,7 @@ import numpy as np
 import xarray as xr
 
 from rotorjax._version import __version__
+from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import MemoryRecorder
 from rotorjax.dynamics.runup import (
     RunUpError,
@@ -56,7 +57,6 @@ SUMMARY_FILE = "summary.json"
 STABILITY_FILE = "stability.nc"
 MEMBERS = "members"
 RUNUPS = "runups"
-COUPLINGS = ("rigid", "decoupled", "coupled")
 _MEMBER_FILE = re.compile(r"^member_\d+\.(h5|json)(\.lock|\.tmp)?$")
 _RUNUP_FILE = re.compile(r"^runup_\d+\.h5(\.lock|\.tmp)?$")
 
@@ -95,33 +95,33 @@ def runup_file(out, j) -> Path:
     return Path(out) / RUNUPS / f"runup_{j:05d}.h5"
 
 
-def check_sweep_parameters(model, paths, values, coupling="rigid", housing=None):
+def check_sweep_parameters(model, paths, values, coupling=Coupling.RIGID, housing=None):
     """Check a sweep's paths and values against ``model`` (and the housing design of a
     decoupled sweep): ``(values, housing design or None)``. Housing paths are refused
     in rigid and coupled sweeps (there is no housing to compute, or the coupled run
     takes the model's reduced housing as it is)."""
-    if coupling not in COUPLINGS:
-        raise ValueError(f"coupling: choose from {', '.join(COUPLINGS)}, got {coupling!r}")
+    coupling = Coupling.parse(coupling)
     paths = list(paths)
     values = np.asarray(values, dtype=float).reshape(-1, len(paths))
     housing_paths = [p for p in paths if is_housing_path(p)]
-    if housing_paths and coupling == "rigid":
+    if housing_paths and coupling is Coupling.RIGID:
         raise ValueError(f"{housing_paths[0]}: a housing design field in a rigid sweep, which "
                          "has no housing to compute; sweep it with coupling='decoupled' (the "
                          "housing driven by the rigid run-up's shell forces)")
-    if housing_paths and coupling == "coupled":
+    if housing_paths and coupling is Coupling.COUPLED:
         raise ValueError(f"{housing_paths[0]}: housing design fields are not parameters of a "
                          "coupled sweep (it runs with the model's reduced housing); sweep "
                          "them with coupling='decoupled'")
     design = None
-    if coupling == "decoupled":
+    if coupling is Coupling.DECOUPLED:
         if housing is None:
             raise ValueError("coupling='decoupled': give housing= (a HousingSource, "
                              "HousingFrameParams or Housing: the housing the shell forces "
                              "drive)")
         design = as_housing_source(housing)
     elif housing is not None:
-        raise ValueError(f"housing=: only for coupling='decoupled' (this sweep is {coupling})")
+        raise ValueError(f"housing=: only for coupling='decoupled' (this sweep is "
+                         f"{coupling.value})")
     h = [j for j, p in enumerate(paths) if is_housing_path(p)]
     m = [j for j, p in enumerate(paths) if not is_housing_path(p)]
     values = values.copy()
@@ -145,7 +145,8 @@ def runup_plan(paths, values):
 
 def _spec(model, paths, values, profile, settings, coupling, t_end, design=None) -> dict:
     return {"rotorjax_version": __version__, "paths": list(paths),
-            "values": np.asarray(values).tolist(), "coupling": coupling, "t_end": t_end,
+            "values": np.asarray(values).tolist(),
+            "coupling": Coupling.parse(coupling).value, "t_end": t_end,
             "profile": {"type": type(profile).__name__, **describe_pytree(profile)},
             "solver": settings.as_dict(), "model": describe_pytree(model),
             "housing": None if design is None else {
@@ -279,7 +280,7 @@ def sweep(
     t_end: float | None = None,
     grid: bool = True,
     settings: SolverSettings | None = None,
-    coupling: str = "rigid",
+    coupling: Coupling | str = Coupling.RIGID,
     housing=None,
     out: str | Path | None = None,
     resume: bool = False,
@@ -319,6 +320,7 @@ def sweep(
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
     t_end = check_t_end(profile.t_end if t_end is None else t_end)
+    coupling = Coupling.parse(coupling)
     paths, values = parameter_values(parameters, grid)
     values, design = check_sweep_parameters(model, paths, values, coupling, housing)
     if resume and out is None:
@@ -327,7 +329,7 @@ def sweep(
         raise ValueError("client=: a distributed sweep needs out= (a folder every worker "
                          "can write)")
     jobs = None
-    runup_paths, runup_values, runup_model, runup_coupling = paths, values, model, coupling
+    runup_paths, runup_values, runup_model = paths, values, model
     if design is not None:
         columns, runup_values, runup_of = runup_plan(paths, values)
         runup_paths = [paths[j] for j in columns]
@@ -339,7 +341,7 @@ def sweep(
         # the rigid-shell run-up: the model without its housing (as `rotorjax run-up
         # --coupling decoupled` runs it)
         runup_model = eqx.tree_at(lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
-        runup_coupling = "rigid"
+    runup_coupling = coupling.dynamics
     size = len(runup_values) if batch_size is None else int(batch_size)
     if size < 1:
         raise ValueError(f"batch_size must be >= 1, got {batch_size}")
@@ -477,6 +479,9 @@ class SweepResult:
     @classmethod
     def load(cls, out) -> "SweepResult":
         """A finished sweep's folder (``summary.json`` and ``stability.nc``)."""
+        from rotorjax.analysis.regimes import REGIMES
+        from rotorjax.analysis.sweep_summary import SUB2_FREQ
+
         out = Path(out)
         summary = json.loads((out / SUMMARY_FILE).read_text())
         paths = summary["parameters"]
@@ -487,9 +492,9 @@ class SweepResult:
         regimes = []
         for i in range(len(entries)):
             row = stability.isel(member=i)
-            reached = np.isfinite(row["sub1"].values)
+            reached = np.isfinite(row[REGIMES[0].value].values)
             regimes.append({"speed_hz": stability["speed_hz"].values[reached],
                             **{n: row[n].values[reached]
-                               for n in ("sub1", "sub2", "sub3", "sub2_freq_hz")}}
+                               for n in (*(r.value for r in REGIMES), SUB2_FREQ)}}
                            if reached.any() else None)
         return cls(paths, values, entries, regimes, None, out)
