@@ -22,6 +22,7 @@ from rotorjax.analysis.regimes import REGIMES, Regime
 from rotorjax.analysis.subsync import classify_subsynchronous
 from rotorjax.analysis.summary import runup_summary
 from rotorjax.analysis.waterfall import as_dataset
+from rotorjax.dynamics.coupling import Coupling
 
 SUB2_FREQ = "sub2_freq_hz"
 """The stability map's variable of the Sub 2 whirl frequency, next to the regimes'."""
@@ -107,7 +108,7 @@ def housing_entry(result, subsync, housing, reduced_housing) -> dict:
     Where the response cannot be analysed, ``housing_error`` says why."""
     try:
         response, _, resonances = housing_analysis(result, housing, reduced_housing, subsync,
-                                                   "decoupled")
+                                                   Coupling.DECOUPLED)
         out = housing_summary(response, resonances)
     except Exception as error:  # noqa: BLE001 -- e.g. a run too short for one STFT window
         return {"housing_error": f"{type(error).__name__}: {error}"}

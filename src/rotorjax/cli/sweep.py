@@ -144,7 +144,7 @@ def sweep_command(
     coupling: Annotated[str, typer.Option(
         help="rigid (rigid bearing shells), decoupled (their film forces then drive the "
              "housing, one run-up per distinct non-housing member; housing.* parameters "
-             "allowed), coupled (rotor and housing in one ODE)")] = "rigid",
+             "allowed), coupled (rotor and housing in one ODE)")] = Coupling.RIGID.value,
     speed_max: Annotated[float, typer.Option(help="top rotor speed of the ramp [Hz]")] = 3500.0,
     ramp_rate: Annotated[float, typer.Option(help="run-up rate [Hz/s]")] = 350.0,
     t_end: Annotated[float | None, typer.Option(help="stop at this time [s]")] = None,
