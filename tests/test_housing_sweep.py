@@ -144,6 +144,13 @@ def test_a_decoupled_sweep_in_a_folder_loads_with_its_shared_run_ups(model, coun
     loaded = rj.SweepResult.load(out)
     assert loaded.runups == [0, 0] and loaded.summary == stored.summary
     assert loaded.member(1).data.sizes["time"] == stored.member(0).data.sizes["time"]
+    common = dict(t_end=0.04, settings=SETTINGS, coupling="decoupled", out=out,
+                  progress=False, batch_size=2, resume=True)
+    resumed = rj.sweep(model, points, PROFILE, housing=SOURCE, **common)  # run-up reused
+    assert resumed.summary == stored.summary
+    other = rj.HousingSource(params=rj.HousingFrameParams(), n_modes=6)
+    with pytest.raises(rj.RunUpError, match="its housing differs"):
+        rj.sweep(model, points, PROFILE, housing=other, **common)
 
 
 @pytest.mark.parametrize("coupling, housing, message", [
