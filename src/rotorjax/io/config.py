@@ -72,6 +72,7 @@ from rotorjax.model.disk import Disk, Unbalance
 from rotorjax.model.films import Film
 from rotorjax.model.floating_ring import FloatingRingBearing
 from rotorjax.model.housing import BEARINGS, Housing
+from rotorjax.model.housing_source import HousingSource
 from rotorjax.model.materials import Material
 from rotorjax.model.rotor import Rotor
 from rotorjax.model.shaft import Shaft
@@ -97,6 +98,8 @@ class ModelFile(NamedTuple):
     ``model``: the turbocharger, its ``housing`` the reduced housing (or None);
     ``housing``: the unreduced :class:`rotorjax.Housing` (mode labels and plots), or None;
     ``housing_mass_kg``: the total mass of the housing's full model, or None.
+    What the housing is made from (the design fields a decoupled sweep varies) comes
+    with :func:`load_model_file_and_source`.
     """
 
     model: Turbocharger
@@ -404,7 +407,7 @@ def _builtin_housing(table):
     params = errors.attempt(lambda: _frame_params(_table(table.get("params", {}),
                                                          "housing.params")))
     errors.raise_any()
-    return build_housing_frame(params), float(housing_frame_mass(params))
+    return build_housing_frame(params), float(housing_frame_mass(params)), params
 
 
 def fe_model_mass(model) -> float:
@@ -538,6 +541,12 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
     ``folder``: where a relative ``fe_file`` lies. Every error of the table is reported
     at once (one ConfigError listing them), as for the other tables.
     """
+    return housing_source_from_dict(table, bearing_names, folder)[:3]
+
+
+def housing_source_from_dict(table: dict, bearing_names, folder=".") -> tuple:
+    """``(housing, mass_kg, reduction options, design)`` of a ``[housing]`` table, as
+    :func:`housing_from_dict`, and its :class:`rotorjax.HousingSource`."""
     table = _table(table, "housing")
     if ("builtin" in table) == ("fe_file" in table):
         raise ConfigError("housing: give exactly one of 'builtin' (a built-in housing) or "
@@ -552,7 +561,8 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
                                    f"the model has {tuple(bearing_names)}")
         built = errors.attempt(_builtin_housing, table)
         errors.raise_any()
-        return (*built, reduction)
+        housing, mass, params = built
+        return housing, mass, reduction, HousingSource(params=params, **reduction)
     from rotorjax.io.fe_import import housing_from_fe
 
     options = errors.attempt(_fe_options, table, bearing_names)
@@ -561,7 +571,8 @@ def housing_from_dict(table: dict, bearing_names, folder=".") -> tuple[Housing, 
     housing = _build("housing", housing_from_fe, {
         "model": fe, **options, "cutoff_hz": reduction["cutoff_hz"],
         "max_modes": reduction["max_modes"]})
-    return housing, fe_model_mass(fe), reduction
+    design = HousingSource(housing=housing, mount_names=tuple(options["mounts"]), **reduction)
+    return housing, fe_model_mass(fe), reduction, design
 
 
 # --- the model --------------------------------------------------------------------------
@@ -572,6 +583,13 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
 
     ``folder``: where relative file names (``housing.fe_file``) are resolved.
     """
+    return model_file_and_source_from_dict(config, folder)[0]
+
+
+def model_file_and_source_from_dict(config: dict, folder=".") -> tuple:
+    """``(ModelFile, housing source or None)``: :func:`model_file_from_dict` and the
+    :class:`rotorjax.HousingSource` of its ``[housing]`` table (with its reduction
+    options)."""
     check_model_tables(config)
     rotor_table = _get(config, "rotor", "model file")
     material = _build("rotor.material", Material, dict(_get(rotor_table, "material", "rotor")))
@@ -600,9 +618,10 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         names.append(str(table.get("name", f"bearing{i}")))
     probes = dict(_get(config, "probes", "model file"))
     options = config.get("model", {})
-    housing = mass = reduced = None
+    housing = mass = reduced = design = None
     if "housing" in config:
-        housing, mass, reduction = housing_from_dict(config["housing"], names, folder)
+        housing, mass, reduction, design = housing_source_from_dict(config["housing"], names,
+                                                                    folder)
         reduced = _build("housing", reduce_housing, {"housing": housing, **reduction})
     model = _build("model", Turbocharger, {
         "rotor": rotor, "bearings": tuple(bearings), "bearing_names": tuple(names),
@@ -611,7 +630,7 @@ def model_file_from_dict(config: dict, folder=".") -> ModelFile:
         "gravity": float(options.get("gravity", GRAVITY)),
         "housing": reduced,
     })
-    return ModelFile(model, housing, mass)
+    return ModelFile(model, housing, mass), design
 
 
 def model_from_dict(config: dict, folder=".") -> Turbocharger:
@@ -621,6 +640,13 @@ def model_from_dict(config: dict, folder=".") -> Turbocharger:
 
 def load_model_file(path) -> ModelFile:
     """Read a model TOML file (see the module docstring); relative paths start at its folder."""
+    return load_model_file_and_source(path)[0]
+
+
+def load_model_file_and_source(path) -> tuple:
+    """``(ModelFile, housing source or None)`` of a model TOML file: :func:`load_model_file`
+    and what its housing is made from (:class:`rotorjax.HousingSource`, the design fields
+    of a decoupled sweep, with the file's reduction options)."""
     path = Path(path)
     try:
         config = tomllib.loads(path.read_bytes().decode("utf-8"))
@@ -631,7 +657,7 @@ def load_model_file(path) -> ModelFile:
     except tomllib.TOMLDecodeError as error:
         raise ConfigError(f"{path}: not valid TOML: {error}") from error
     try:
-        return model_file_from_dict(config, path.parent)
+        return model_file_and_source_from_dict(config, path.parent)
     except ConfigError as error:
         raise ConfigError(f"{path.name}: {error}") from None
 
