@@ -407,31 +407,31 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v):
         _w_solver(jnp.asarray(h * jac), h, gamma, (z, z, rate))
 
 
-def test_inverse_without_pivoting_and_its_fallback_under_jit_vmap_grad():
-    """Gauss-Jordan without row exchanges inverts a matrix with a positive definite
-    symmetric part; a matrix that needs row exchanges (a zero first pivot) takes the
-    LAPACK fallback, also when it is one member of a vmapped batch; the derivative is
-    d(A^-1) = -A^-1 dA A^-1."""
-    from rotorjax.dynamics.rosenbrock import _inverse_without_pivoting
+def test_gauss_jordan_inverse_pivots_under_jit_vmap_grad():
+    """Gauss-Jordan with partial pivoting inverts a well-conditioned matrix and one that
+    needs pivoting (a zero first pivot, a permutation), also as members of a vmapped
+    batch; the derivative is d(A^-1) = -A^-1 dA A^-1."""
+    from rotorjax.dynamics.rosenbrock import _gauss_jordan_inverse
 
     rng = np.random.default_rng(11)
     n = 7
     skew = rng.standard_normal((n, n))
     positive_real = 5.0 * np.eye(n) + 0.5 * (skew - skew.T) + 0.1 * rng.standard_normal((n, n))
-    needs_exchanges = rng.standard_normal((n, n))
-    needs_exchanges[0, 0] = 0.0
-    inverse = jax.jit(_inverse_without_pivoting)
-    for matrix in (positive_real, needs_exchanges):
+    needs_pivoting = rng.standard_normal((n, n))
+    needs_pivoting[0, 0] = 0.0
+    permutation = np.eye(n)[rng.permutation(n)] * 3.0
+    inverse = jax.jit(_gauss_jordan_inverse)
+    for matrix in (positive_real, needs_pivoting, permutation):
         np.testing.assert_allclose(inverse(jnp.asarray(matrix)), np.linalg.inv(matrix),
                                    rtol=1e-9, atol=1e-12)
-    batch = jnp.asarray(np.stack([positive_real, needs_exchanges, 2.0 * positive_real]))
-    np.testing.assert_allclose(jax.jit(jax.vmap(_inverse_without_pivoting))(batch),
+    batch = jnp.asarray(np.stack([positive_real, needs_pivoting, permutation]))
+    np.testing.assert_allclose(jax.jit(jax.vmap(_gauss_jordan_inverse))(batch),
                                np.linalg.inv(np.asarray(batch)), rtol=1e-9, atol=1e-12)
     direction = rng.standard_normal((n, n))
-    _, tangent = jax.jvp(_inverse_without_pivoting, (jnp.asarray(positive_real),),
+    _, tangent = jax.jvp(_gauss_jordan_inverse, (jnp.asarray(needs_pivoting),),
                          (jnp.asarray(direction),))
-    expected = -np.linalg.inv(positive_real) @ direction @ np.linalg.inv(positive_real)
-    np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-12)
-    grad = jax.grad(lambda a: jnp.trace(_inverse_without_pivoting(a)))(jnp.asarray(positive_real))
+    inv = np.linalg.inv(needs_pivoting)
+    np.testing.assert_allclose(tangent, -inv @ direction @ inv, rtol=1e-8, atol=1e-10)
+    grad = jax.grad(lambda a: jnp.trace(_gauss_jordan_inverse(a)))(jnp.asarray(positive_real))
     inv = np.linalg.inv(positive_real)
     np.testing.assert_allclose(grad, -(inv @ inv).T, rtol=1e-8, atol=1e-12)

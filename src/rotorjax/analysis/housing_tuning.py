@@ -58,7 +58,10 @@ def tune_housing_frame(params: HousingFrameParams, names=TUNED_PARAMETERS,
     the modes are found by their labels (:func:`rotorjax.model.housing.label_mode_shapes`)
     at the start and followed (:func:`rotorjax.model.housing.most_similar_modes`), so
     a crossing with a torsional mode does not swap them. Steps are limited to 10 %
-    in each parameter. Returns the tuned parameters. The defaults of
+    in each parameter. The loop is written out rather than an optimistix solve because
+    the equations change between iterations: which eigenvalue is Mode-out I (and which
+    segment holds its node) is decided again on the host after every step. Returns the
+    tuned parameters. The defaults of
     :class:`HousingFrameParams` came from this function started from a hand-chosen
     design, converging in a few iterations.
     """

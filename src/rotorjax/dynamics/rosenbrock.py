@@ -51,7 +51,6 @@ from typing import ClassVar
 
 import diffrax as dfx
 import equinox as eqx
-import equinox.internal as eqxi
 import jax
 import jax.numpy as jnp
 import jax.scipy.linalg as jsl
@@ -303,7 +302,7 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
     """
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
-    schur_inverse = _inverse_without_pivoting(schur)
+    schur_inverse = _gauss_jordan_inverse(schur)
     c_block = gamma * (schur_inverse @ hj_oz)
     rows_o = jnp.concatenate([schur_inverse, c_block], axis=1)  # columns (o, z)
     rows_z = coupling * _take(rows_o, v_in_other, axis=0) + np.concatenate(
@@ -353,41 +352,33 @@ def _w_solver(h_jac, h, gamma, kinematics):
     return lambda rhs: jsl.lu_solve(lu_and_pivots, rhs)
 
 
-THRESHOLD_PIVOTING = 0.1
-"""Smallest ratio of a Gauss-Jordan pivot to the largest entry left in its column that
-:func:`_inverse_without_pivoting` accepts (threshold pivoting, Duff, Erisman & Reid,
-*Direct Methods for Sparse Matrices*, 2nd ed., 2017, Sec. 4.4)."""
+def _gauss_jordan_inverse(matrix):
+    """The inverse of a small matrix by Gauss-Jordan elimination on ``[A | I]`` with
+    partial pivoting, one fused rank-one update per column (a LAPACK inverse is several
+    slow library calls at this size; Golub & Van Loan, *Matrix Computations*, 4th ed.,
+    2013, Sec. 3.4).
 
-
-def _inverse_without_pivoting(matrix):
-    """The inverse of a small matrix by Gauss-Jordan elimination on ``[A | I]`` in the
-    natural pivot order, one fused rank-one update per column (a LAPACK inverse is a few
-    slow library calls at this size); if any pivot falls below
-    :data:`THRESHOLD_PIVOTING` of its column, the LAPACK inverse (partial pivoting).
-
-    The Schur complement of a Rosenbrock step, ``I / gamma + h C + gamma h^2 K`` plus
-    smaller skew terms (damping C, stiffness K), has a positive definite symmetric part
-    for the steps the error control accepts; elimination without pivoting is then stable
-    (Golub & Van Loan, *Matrix Computations*, 4th ed., 2013, Sec. 4.4.3) and the fallback
-    is not taken. Under ``vmap`` the fallback runs for the whole batch when one member
-    needs it.
+    Rows are not exchanged: column k eliminates with the largest remaining entry of its
+    column, in whichever row it sits, and that row is marked used; the rows of the
+    inverse are gathered in pivot order at the end. Pure data flow (no branch), so it
+    compiles into the solver's step as it is under ``jit``, ``vmap`` and ``grad``.
     """
     n = matrix.shape[-1]
-    identity = jnp.eye(n, dtype=matrix.dtype)
-    work = jnp.concatenate([matrix, identity], axis=1)
-    worst = jnp.asarray(jnp.inf, matrix.dtype)
+    rows = jnp.arange(n)
+    work = jnp.concatenate([matrix, jnp.eye(n, dtype=matrix.dtype)], axis=1)
+    unused = jnp.ones(n, dtype=bool)
+    pivots = []
     for k in range(n):
         column = work[:, k]
-        pivot = column[k]
-        largest = jnp.max(jnp.abs(column[k:]))
-        worst = jnp.minimum(worst, jnp.abs(pivot) / largest)
-        row = work[k] / pivot
-        work = work - jnp.outer(column - identity[k], row)
-    inverse = work[:, n:]
-    unsafe = ~(worst >= THRESHOLD_PIVOTING)  # also NaN
-    return jax.lax.cond(eqxi.unvmap_any(unsafe),
-                        lambda: jnp.where(unsafe, jnp.linalg.inv(matrix), inverse),
-                        lambda: inverse)
+        pivot_row = jnp.argmax(jnp.where(unused, jnp.abs(column), -1.0))
+        row = jax.lax.dynamic_index_in_dim(work, pivot_row, axis=0, keepdims=False)
+        row = row / row[k]
+        is_pivot = rows == pivot_row
+        # every other row loses column k; the pivot row becomes the normalised row
+        work = work - jnp.outer(jnp.where(is_pivot, column - 1.0, column), row)
+        unused = unused & ~is_pivot
+        pivots.append(pivot_row)
+    return work[jnp.stack(pivots), n:]
 
 
 def _take(x, index, axis):
