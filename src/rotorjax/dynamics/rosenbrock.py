@@ -3,13 +3,13 @@
 A Rosenbrock method replaces the Newton iterations of an implicit Runge-Kutta step by
 linear solves with one matrix per step. Each step costs one dense Jacobian of the
 vector field (forward mode; the time derivative is one more column of the same pass),
-one inverse of ``W = I / gamma - h J`` and, per stage, one evaluation of the vector
-field and one matrix-vector product with ``W^-1``; there is no nonlinear iteration.
-The inverse is formed explicitly (by LU) because a compiled step of a few dozen states
-costs per operation, not per flop: a product is one operation where a pair of
-triangular solves is several; ``W`` is well conditioned for the step sizes the error
-control accepts (its eigenvalues are ``1 / gamma - h lambda``, with ``Re lambda <= 0``
-for the stiff modes).
+one factorisation of ``W = I / gamma - h J`` and, per stage, one evaluation of the
+vector field and one linear solve; there is no nonlinear iteration. Up to
+:data:`EXPLICIT_INVERSE_MAX_SIZE` unknowns the inverse is formed explicitly (Gauss-Jordan
+with partial pivoting) and each solve is one matrix-vector product, because a compiled
+step of a few dozen states costs per operation, not per flop: a product is one
+operation where a pair of triangular solves is several; larger systems keep an LU
+(:func:`_w_solver`).
 
 Formulation (Hairer & Wanner, *Solving Ordinary Differential Equations II*, 2nd ed.,
 1996, Sec. IV.7, the implementation without matrix-vector products; multiplied by h):
@@ -346,7 +346,7 @@ def _w_solver(h_jac, h, gamma, kinematics):
         return _kinematic_lu_solver(h_jac, h, gamma, *kinematics)
     w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
     if n <= EXPLICIT_INVERSE_MAX_SIZE:
-        inverse = jnp.linalg.inv(w)
+        inverse = _gauss_jordan_inverse(w)
         return lambda rhs: inverse @ rhs
     lu_and_pivots = jsl.lu_factor(w)
     return lambda rhs: jsl.lu_solve(lu_and_pivots, rhs)

@@ -150,8 +150,7 @@ class RunUpSystem(eqx.Module):
         """``(n_films, 6)`` kernel inputs of every film (rotorjax.dynamics.film_bank), films
         ordered inner, outer of bearing 0, then of bearing 1, ...: readable form."""
         if self.kernel_input_map is not None:
-            flat = self.kernel_input_map @ x + self.kernel_input_speed * omega
-            return flat.reshape(-1, KERNEL_INPUTS)
+            return self._kernel_inputs(self.kernel_input_map @ x, omega)
         p = self.physical(x)
         rows = []
         for i, bearing in enumerate(self.bearings):
@@ -248,43 +247,45 @@ class RunUpSystem(eqx.Module):
         omega, domega = profile.omega(t), profile.domega(t)
         return omega, domega, unbalance_coefficients(omega, domega, profile.angle(t))
 
-    def _affine(self, x, drive, products=None):
-        """The affine part of the right-hand side; ``products`` = ``(A_0 x, A_1 x, A_2 x)``
-        if already taken (:meth:`_state_products`)."""
+    def _affine(self, drive, products):
+        """The affine part of the right-hand side from ``products`` = ``(A_0 x, A_1 x,
+        A_2 x)`` (:meth:`_state_products`)."""
         omega, domega, unbalance = drive
-        if products is None:
-            products = self._state_products(x)[0]
         return (products[0] + domega * products[1] + omega * products[2]
                 + self.constant_forcing + self.unbalance_forcing @ unbalance)
 
-    def _state_products(self, x):
-        """``((A_0 x, A_1 x, A_2 x), P x)`` as one matrix-vector product (a compiled step
+    def _kernel_inputs(self, film_inputs, omega):
+        """``(n_films, 6)`` kernel inputs ``Z = P x + p W`` from ``P x``."""
+        return (film_inputs + self.kernel_input_speed * omega).reshape(-1, KERNEL_INPUTS)
+
+    def _state_products(self, x, omega):
+        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product (a compiled step
         costs per operation; the stacked matrix is loop-invariant, so XLA builds it once
         outside the solver's loop)."""
         n = x.shape[-1]
         stacked = jnp.concatenate([self.linear_matrices.reshape(-1, n), self.kernel_input_map])
         products = stacked @ x
-        return products[:3 * n].reshape(3, n), products[3 * n:]
+        return products[:3 * n].reshape(3, n), self._kernel_inputs(products[3 * n:], omega)
 
     def vector_field(self, t, x, profile):
         drive = self._drive(t, profile)
-        linear, film_inputs = self._state_products(x)
-        Z = (film_inputs + self.kernel_input_speed * drive[0]).reshape(-1, KERNEL_INPUTS)
+        linear, Z = self._state_products(x, drive[0])
         outputs = self.film_bank.outputs(Z)
-        return self._affine(x, drive, linear) + self.kernel_output_map @ outputs.reshape(-1)
+        return self._affine(drive, linear) + self.kernel_output_map @ outputs.reshape(-1)
 
     def linearise(self, t, x, profile):
         """``(f, df/dx, df/dt)`` at (t, x): the right-hand side, its Jacobian and its time
         derivative, with the film kernel differentiated alone (class docstring)."""
         drive, drive_rate = jax.jvp(lambda s: self._drive(s, profile), (t,), (1.0,))
         (omega, domega, _), (omega_rate, domega_rate, unbalance_rate) = drive, drive_rate
-        outputs, slopes = self.film_bank.outputs_and_slopes(self.film_kernel_inputs(x, omega))
+        linear, Z = self._state_products(x, omega)
+        outputs, slopes = self.film_bank.outputs_and_slopes(Z)
         Q, P, A = self.kernel_output_map, self.kernel_input_map, self.linear_matrices
         n_films = slopes.shape[0]
         # Q blockdiag(dG/dZ) P, with the film blocks as one batched product.
         QG = jnp.einsum("nfo,fok->nfk", Q.reshape(-1, n_films, KERNEL_OUTPUTS), slopes)
         QG = QG.reshape(Q.shape[0], -1)
-        f = self._affine(x, drive) + Q @ outputs.reshape(-1)
+        f = self._affine(drive, linear) + Q @ outputs.reshape(-1)
         jacobian = A[0] + domega * A[1] + omega * A[2] + QG @ P
         dfdt = ((domega_rate * A[1] + omega_rate * A[2]) @ x
                 + self.unbalance_forcing @ unbalance_rate
