@@ -177,3 +177,8 @@ from rotorjax.analysis.whirl_branches import WhirlBranches as WhirlBranches  # n
 from rotorjax.analysis.whirl_branches import WhirlOrbit as WhirlOrbit  # noqa: E402
 from rotorjax.analysis.whirl_branches import whirl_branches as whirl_branches  # noqa: E402
 from rotorjax.analysis.whirl_branches import whirl_orbit as whirl_orbit  # noqa: E402
+from rotorjax.analysis.whirl_calibration import Calibration as Calibration  # noqa: E402
+from rotorjax.analysis.whirl_calibration import CalibrationError as CalibrationError  # noqa: E402
+from rotorjax.analysis.whirl_calibration import FitParameter as FitParameter  # noqa: E402
+from rotorjax.analysis.whirl_calibration import WhirlTargets as WhirlTargets  # noqa: E402
+from rotorjax.analysis.whirl_calibration import calibrate_whirl as calibrate_whirl  # noqa: E402

@@ -55,6 +55,7 @@ from rotorjax.analysis.system_equilibrium import (
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.film_bank import KERNEL_INPUTS
 from rotorjax.dynamics.system import RunUpSystem, build_system
+from rotorjax.linalg.eigen import eig
 
 _TWO_PI = 2.0 * np.pi
 CONICAL_PHASE_DEG = 90.0
@@ -143,11 +144,12 @@ def linear_stability(system: RunUpSystem, speed_hz) -> LinearStability:
     static equilibrium at constant ``speed_hz`` [Hz] > 0 (module docstring).
 
     jit, vmap (over the speed or float parameters) and differentiable in the
-    eigenvalues (JAX's ``eig`` derivative; the equilibrium by the implicit function
-    theorem). Runs on the CPU (``jnp.linalg.eig``).
+    eigenvalues (rotorjax.linalg.eigen.eig: forward and reverse mode, the eigenvectors
+    too, which JAX's own ``eig`` refuses; the equilibrium by the implicit function
+    theorem). Runs on the CPU (LAPACK ``geev``).
     """
     eq, J = linearised(system, speed_hz)
-    values, vectors = jnp.linalg.eig(J)
+    values, vectors = eig(J)
     inner, phase, forward = jax.vmap(lambda v: _labels(system, v), in_axes=1)(vectors)
     return LinearStability(speed_hz=eq.speed_hz, eigenvalues=values, eigenvectors=vectors,
                            inner_fraction=inner, phase_deg=phase, forward_fraction=forward,

@@ -62,6 +62,7 @@ from rotorjax.analysis.stability_map import (
 from rotorjax.analysis.system_equilibrium import autonomous_field
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.system import OMEGA_REF, RunUpSystem, build_system
+from rotorjax.linalg.eigen import eig
 
 _TWO_PI = 2.0 * np.pi
 N_SAMPLES = 32
@@ -170,7 +171,8 @@ def whirl_orbit(system: RunUpSystem, speed_hz, y_guess, phase_index: int, *,
 def floquet_exponents(system: RunUpSystem, y, n_samples: int = N_SAMPLES):
     """Approximate Floquet exponents [1/s] of the cycle ``y`` by Hill's method (module
     docstring): the N eigenvalues of the Hill matrix whose eigenvectors weigh most on the
-    central harmonic (Lazarus & Thomas 2010)."""
+    central harmonic (Lazarus & Thomas 2010). Differentiable in the cycle and the system's
+    floats (rotorjax.linalg.eigen.eig's eigenvalue derivative; the selection is held)."""
     n = system.layout.size
     _, _, _, w, W = _unpack(y, n)
     xs = cycle_samples(y, n, n_samples)
@@ -185,7 +187,7 @@ def floquet_exponents(system: RunUpSystem, y, n_samples: int = N_SAMPLES):
     harmonics = (-1, 0, 1)
     hill = jnp.block([[Jm[k - l] - (1j * k * w * OMEGA_REF * eye if k == l else 0.0 * eye)
                        for l in harmonics] for k in harmonics])
-    values, vectors = jnp.linalg.eig(hill)
+    values, vectors = eig(hill)
     central = jnp.sum(jnp.abs(vectors[n:2 * n]) ** 2, axis=0) / jnp.sum(jnp.abs(vectors) ** 2,
                                                                         axis=0)
     order = jnp.argsort(-central)
