@@ -18,9 +18,19 @@ def test_reference_rotor_matches_the_parameter_set():
     assert float(rotor.shaft.mass) == pytest.approx(0.070, abs=0.005)
     assert float(rotor.mass) == pytest.approx(0.200, abs=0.005)
     d = np.asarray(rotor.shaft.outer_diameters)
-    # 7 mm journals (inner film radius 3.5 mm) at both bearings
-    assert d[nodes.compressor_bearing - 1] == d[nodes.compressor_bearing] == pytest.approx(7e-3)
-    assert d[nodes.turbine_bearing - 1] == d[nodes.turbine_bearing] == pytest.approx(7e-3)
+    # the journal elements at both bearings have the fitted equivalent diameter; the
+    # film land keeps 7 mm (inner film radius 3.5 mm)
+    from rotorjax.presets import JOURNAL_DIAMETER, JOURNAL_ELEMENTS, PASSENGER_CAR_FILMS
+
+    assert JOURNAL_ELEMENTS == (nodes.compressor_bearing - 1, nodes.compressor_bearing,
+                                nodes.turbine_bearing - 1, nodes.turbine_bearing)
+    np.testing.assert_allclose(d[list(JOURNAL_ELEMENTS)], JOURNAL_DIAMETER)
+    assert PASSENGER_CAR_FILMS.inner_radius == pytest.approx(3.5e-3)
+    assert 7e-3 <= JOURNAL_DIAMETER <= 8.2e-3  # the range docs/calibration.md justifies
+    others = np.delete(d, list(JOURNAL_ELEMENTS))
+    assert others.min() == pytest.approx(7e-3) and others.max() == pytest.approx(11e-3)
+    np.testing.assert_allclose(np.asarray(rj.reference_rotor(7e-3).shaft.outer_diameters)[
+        list(JOURNAL_ELEMENTS)], 7e-3)
     assert [u.node for u in rotor.unbalances] == [nodes.compressor, nodes.turbine]
     assert all(float(u.mass_radius) == pytest.approx(1e-7) for u in rotor.unbalances)
 

@@ -153,3 +153,28 @@ def test_bad_inputs_are_clear_errors():
     with pytest.raises(CalibrationError, match="does not pass"):
         calibrate_whirl(_model(), (VISCOSITY,), far, branch_step=0.5, max_points=20,
                         progress=False)
+
+
+def test_the_calibration_example_starts_from_the_previous_preset():
+    import importlib.util
+    from pathlib import Path
+
+    from rotorjax.presets import JOURNAL_DIAMETER, JOURNAL_ELEMENTS, passenger_car
+
+    path = Path(__file__).parents[1] / "examples" / "calibrate_preset.py"
+    spec = importlib.util.spec_from_file_location("calibrate_preset", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    start = example.starting_model()
+    d = np.asarray(start.rotor.shaft.outer_diameters)
+    np.testing.assert_allclose(d[list(JOURNAL_ELEMENTS)], 7e-3)
+    assert float(start.bearings[0].outer.length) == pytest.approx(5.9e-3)
+    # the preset is the start with the fitted factors on the example's parameters
+    params = (example.JOURNAL, example.OUTER_LENGTH)
+    factors = jnp.log(jnp.array([JOURNAL_DIAMETER / 7e-3, 5.8 / 5.9]))
+    moved = fitted_model(start, params, factors)
+    preset = passenger_car()
+    np.testing.assert_allclose(np.asarray(moved.rotor.shaft.outer_diameters),
+                               np.asarray(preset.rotor.shaft.outer_diameters), rtol=1e-12)
+    for bearing, ref in zip(moved.bearings, preset.bearings, strict=True):
+        assert float(bearing.outer.length) == pytest.approx(float(ref.outer.length), rel=1e-12)

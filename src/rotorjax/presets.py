@@ -29,20 +29,33 @@ class ReferenceRotorNodes(NamedTuple):
 REFERENCE_ROTOR_NODES = ReferenceRotorNodes(compressor=3, compressor_bearing=10,
                                             turbine_bearing=16, turbine=22)
 
-# Shaft sections [mm]: (start, end, outer diameter). Journals of 7 mm (film radius
-# R_i = 3.5 mm); the thrust collar, seal and turbine hub are modelled as shaft sections
-# of 10-11 mm, which gives the ~70 g shaft of the parameter set.
+# Shaft sections [mm]: (start, end, outer diameter); None: the journal elements'
+# diameter (below). The thrust collar, seal and turbine hub are modelled as shaft
+# sections of 10-11 mm, which gives the ~70 g shaft of the parameter set.
 _SECTIONS_MM = (
     (0.0, 10.0, 7.0),  # nose: thread and nut
     (10.0, 25.0, 8.0),  # compressor wheel bore
     (25.0, 45.0, 10.0),  # thrust collar and oil slinger
-    (45.0, 55.0, 7.0),  # compressor-side journal
+    (45.0, 55.0, None),  # compressor-side journal
     (55.0, 75.0, 9.0),  # between the bearings
-    (75.0, 85.0, 7.0),  # turbine-side journal
+    (75.0, 85.0, None),  # turbine-side journal
     (85.0, 100.0, 10.0),  # piston-ring seal and heat shield
     (100.0, 130.0, 11.0),  # turbine hub (friction weld)
 )
 _ELEMENT_LENGTH_MM = 5.0
+JOURNAL_ELEMENTS = (9, 10, 15, 16)
+"""The four 5 mm shaft elements around the two bearing nodes (45-55 mm, 75-85 mm)."""
+PRE_CALIBRATION_JOURNAL_DIAMETER = 7.0e-3
+"""The journal elements' diameter before the calibration: that of the film land."""
+JOURNAL_DIAMETER = 8.0e-3
+"""The journal elements' equivalent bending diameter [m], fitted (docs/calibration.md).
+
+Each 10 mm journal section holds the 4.5 mm wide film land of 7 mm (the inner film
+radius R_i = 3.5 mm stays that of the land) and its shoulders. In bending the section
+is a series of the two, ``L / d_eq^4 = L_land / d_land^4 + L_shoulder / d_shoulder^4``
+(equal bending moment over a short section): 8.0 mm is the land with shoulders of
+9.9 mm, as wide as the shaft beside them; 7 mm would be shoulders as thin as the land.
+"""
 # Wheel inertias of a wheel of diameter D and axial length h: Ip = c m (D/2)^2 with
 # c = 0.45 between a solid disk (1/2) and a solid cone (3/10), Id = Ip / 2 + m h^2 / 12.
 _WHEEL_SHAPE_FACTOR = 0.45
@@ -57,18 +70,20 @@ def wheel_inertias(mass, diameter, axial_length, shape_factor=_WHEEL_SHAPE_FACTO
     return Ip, Ip / 2.0 + mass * axial_length**2 / 12.0
 
 
-def reference_rotor() -> Rotor:
+def reference_rotor(journal_diameter: float = JOURNAL_DIAMETER) -> Rotor:
     """The reference turbocharger rotor: 26 Timoshenko elements of 5 mm, steel shaft.
 
     Compressor wheel: 35 g, 44 mm diameter, 20 mm long, at 15 mm; turbine wheel: 95 g,
     38.5 mm diameter, 20 mm long, at 110 mm; 0.1 g mm unbalance on each wheel (phase 0).
-    Node indices: ``REFERENCE_ROTOR_NODES``. No damping of its own.
+    ``journal_diameter``: of the ``JOURNAL_ELEMENTS`` [m] (default the fitted
+    ``JOURNAL_DIAMETER``). Node indices: ``REFERENCE_ROTOR_NODES``. No damping of its own.
     """
     steel = Material(E=211e9, G=81.2e9, rho=7810.0)
     nodes_mm = np.arange(0.0, _SECTIONS_MM[-1][1] + _ELEMENT_LENGTH_MM / 2, _ELEMENT_LENGTH_MM)
     centres_mm = 0.5 * (nodes_mm[:-1] + nodes_mm[1:])
+    journal_mm = 1e3 * float(journal_diameter)
     diameters_mm = np.select([(centres_mm > a) & (centres_mm < b) for a, b, _ in _SECTIONS_MM],
-                             [d for _, _, d in _SECTIONS_MM])
+                             [journal_mm if d is None else d for _, _, d in _SECTIONS_MM])
     shaft = Shaft(nodes=nodes_mm * 1e-3, outer_diameters=diameters_mm * 1e-3, material=steel)
 
     n = REFERENCE_ROTOR_NODES
@@ -90,7 +105,7 @@ class PassengerCarFilms(NamedTuple):
     inner_clearance: float = 13e-6
     inner_viscosity: float = 6e-3
     outer_radius: float = 5.75e-3
-    outer_length: float = 5.9e-3
+    outer_length: float = 5.8e-3
     outer_clearance: float = 29e-6
     outer_viscosity: float = 10e-3
     ring_mass: float = 2.5e-3
@@ -116,27 +131,27 @@ def passenger_car_bearings(films: PassengerCarFilms = PASSENGER_CAR_FILMS):
 
 
 def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int = 8,
-                  housing: bool = False):
+                  housing: bool = False, journal_diameter: float = JOURNAL_DIAMETER):
     """The paper's small passenger-car turbocharger (docs/targets.md): rotor in two floating rings.
 
     Rotor: ``reference_rotor`` (0.2 kg, 130 mm, 0.1 g mm unbalance on each wheel).
     Bearings: ``PASSENGER_CAR_FILMS`` (docs/physics.md, "Passenger-car parameter set"; C_i, L_o
-    tuned).
+    tuned). ``journal_diameter``: of the journal elements (default the calibrated
+    ``JOURNAL_DIAMETER``; ``PRE_CALIBRATION_JOURNAL_DIAMETER`` gives the previous release's
+    rotor).
 
-    How it was tuned (the paper publishes no parameters; README "Reproduced numbers"
-    has the measured table and the sensitivity runs): masses, positions and films are
-    the starting set of docs/physics.md. One-parameter run-ups (0 -> 3500 Hz in 2.5 s for
-    the trends, then the full 10 s ramp) over the inner film (C_i, L_i, mu_i), the
-    outer film (C_o, L_o, R_o, mu_o), the ring mass and the wheel inertias showed that
-    only the wheel inertias improve every target at once: larger polar and diametral
-    inertias (wheel diameters 44 / 38.5 mm instead of 40 / 35 mm, shape factor 0.45)
-    stiffen the conical modes gyroscopically, which delays Sub 3 and raises the Sub 2
-    frequency at high speed without delaying the Sub 1 -> Sub 2 jump. A stiffer or
-    more viscous outer film delays Sub 3 further but also the jump, and a larger inner
-    clearance brings the jump earlier (and Sub 3 too, sharply above 13 um): together,
-    C_i = 13 um (from 12) and L_o = 5.9 mm (from 5.5) put the jump at 529 Hz and Sub 3
-    at 1741 Hz. The Sub 2 frequency at 2170 Hz stays near 0.33 x rotor speed (paper
-    0.42) in every variant tried.
+    How it was tuned (the paper publishes no parameters; docs/tuning.md and
+    docs/calibration.md): masses, positions and films are the starting set of
+    docs/physics.md. One-parameter run-ups over the films, the ring and the wheel
+    inertias showed that larger wheel inertias (wheel diameters 44 / 38.5 mm instead
+    of 40 / 35 mm, shape factor 0.45) improve every target at once, that a larger inner
+    clearance brings the Sub 1 -> Sub 2 jump earlier (and Sub 3 too, sharply above
+    13 um: C_i = 13 um) and that a longer outer film delays both. The whirl-branch
+    predictor (rj.calibrate_whirl) then found what no film parameter changes: the Sub 2
+    cycle keeps its stability, and so its 0.42x whirl to 2170 Hz, only with stiffer
+    journal elements (``JOURNAL_DIAMETER`` = 8 mm equivalent, from 7 mm: the 7 mm land
+    with ~10 mm shoulders). Full run-ups of the fitted candidates set L_o = 5.8 mm (the
+    jump at 524 Hz, Sub 3 at 1792 Hz, Sub 2 912 Hz at 2170 Hz).
     Probes: the compressor nose (the paper's compressor-side measurement point) and the
     turbine end. Gravity 9.81 m/s^2 along -y. ``housing=True`` attaches the reduced
     ``passenger_car_housing`` (for ``run_up(..., coupling="coupled")``).
@@ -146,7 +161,7 @@ def passenger_car(films: PassengerCarFilms = PASSENGER_CAR_FILMS, n_modes: int =
     from rotorjax.reduction.housing import reduce_housing
 
     return Turbocharger(
-        rotor=reference_rotor(),
+        rotor=reference_rotor(journal_diameter),
         bearings=passenger_car_bearings(films),
         probe_nodes=tuple(PASSENGER_CAR_PROBES.values()),
         probe_names=tuple(PASSENGER_CAR_PROBES),
