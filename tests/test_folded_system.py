@@ -36,6 +36,22 @@ def random_state(system, seed=0, size=0.3):
     return jnp.asarray(x)
 
 
+def assert_structural_rows(system):
+    """``A_1``, ``A_2`` and ``F_u`` vanish off the speed rows and ``Q`` off the force rows:
+    the products of ``linearise`` and the right-hand side skip those rows."""
+    n = system.layout.size
+    off_speed = np.ones(n, bool)
+    off_speed[system._speed_rows()] = False
+    off_force = np.ones(n, bool)
+    off_force[system._force_rows()] = False
+    assert off_speed.sum() > 0 and off_force.sum() > 0
+    for matrix in (system.linear_matrices[1], system.linear_matrices[2],
+                   system.unbalance_forcing):
+        assert np.all(np.asarray(matrix)[off_speed] == 0.0)
+        assert np.any(np.asarray(matrix)[~off_speed] != 0.0)
+    assert np.all(np.asarray(system.kernel_output_map)[off_force] == 0.0)
+
+
 def semi_floating(model):
     bearing = model.bearings[1]
     locked = type(bearing)(node=bearing.node, inner=bearing.inner, outer=bearing.outer,
@@ -66,6 +82,7 @@ def test_folded_field_and_linearisation_equal_the_readable_equations(variant):
     expected = np.zeros((len(z), system.layout.size))
     expected[np.arange(len(z)), v] = OMEGA_REF
     np.testing.assert_array_equal(np.asarray(jac)[list(z)], expected)
+    assert_structural_rows(system)
     ecc_inner, ecc_outer = system.eccentricities(x)
     _, forces = system.bearing_forces(T, x, PROFILE)
     np.testing.assert_allclose(ecc_inner, forces.eccentricity_inner, rtol=1e-12)
@@ -83,12 +100,15 @@ def test_folded_field_of_a_coupled_system():
     x = random_state(system, seed=1, size=0.1)
     reference = jax.jit(lambda y: readable_rhs(system, T, y))(x)
     scale = float(jnp.max(jnp.abs(reference)))
-    f, jac, _ = jax.jit(lambda y: system.linearise(T, y, PROFILE))(x)
+    f, jac, dfdt = jax.jit(lambda y: system.linearise(T, y, PROFILE))(x)
     np.testing.assert_allclose(jax.jit(lambda y: system.vector_field(T, y, PROFILE))(x),
                                reference, atol=1e-11 * scale)
     np.testing.assert_allclose(f, reference, atol=1e-11 * scale)
     jac_ref = jax.jit(jax.jacfwd(lambda y: readable_rhs(system, T, y)))(x)
     np.testing.assert_allclose(jac, jac_ref, atol=1e-10 * float(jnp.max(jnp.abs(jac_ref))))
+    dfdt_ref = jax.jit(jax.jacfwd(lambda t: readable_rhs(system, t, x)))(T)
+    np.testing.assert_allclose(dfdt, dfdt_ref, atol=1e-10 * float(jnp.max(jnp.abs(dfdt_ref))))
+    assert_structural_rows(system)
 
 
 def test_folded_field_under_vmap_and_grad_over_a_film_parameter():
@@ -111,3 +131,28 @@ def test_folded_field_under_vmap_and_grad_over_a_film_parameter():
                                atol=1e-8 * float(jnp.max(jnp.abs(grad))))
     reverse = jax.jit(jax.grad(lambda s: field(s)[14]))(1.0)
     np.testing.assert_allclose(reverse, grad[14], rtol=1e-8)
+
+
+def test_linearisation_under_vmap_and_grad_over_a_film_parameter():
+    """The row-restricted products of ``linearise`` batch and differentiate like the
+    field: a vmapped build gives each member's Jacobian, and d(J)/d(viscosity scale) is
+    the Jacobian's own difference quotient (the films are linear in the viscosity)."""
+    def jacobian(viscosity):
+        model = small_turbocharger(unbalance=3e-7)
+        model = eqx.tree_at(lambda m: m.bearings[0].inner.viscosity, model,
+                            model.bearings[0].inner.viscosity * viscosity)
+        system = build_system(model)
+        return system.linearise(T, random_state(system), PROFILE)[1]
+
+    scales = jnp.array([0.9, 1.1])
+    batched = jax.jit(jax.vmap(jacobian))(scales)
+    np.testing.assert_allclose(batched[1], jax.jit(jacobian)(scales[1]), rtol=1e-10,
+                               atol=1e-10 * float(jnp.max(jnp.abs(batched[1]))))
+    derivative = jax.jit(jax.jacfwd(jacobian))(1.0)
+    np.testing.assert_allclose(derivative, (batched[1] - batched[0]) / 0.2,
+                               atol=1e-8 * float(jnp.max(jnp.abs(derivative))))
+    row, column = np.unravel_index(np.argmax(np.abs(np.asarray(derivative))), derivative.shape)
+    reverse = jax.jit(jax.grad(lambda s: jacobian(s)[row, column]))(1.0)
+    assert abs(float(derivative[row, column])) > 0
+    np.testing.assert_allclose(reverse, derivative[row, column], rtol=1e-8)
+

@@ -376,15 +376,18 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
 
 
-@pytest.mark.parametrize("n, z, v", [
-    (9, np.array([0, 1, 5]), np.array([2, 3, 7])),  # explicit inverse (small)
-    (40, np.arange(0, 8), np.arange(8, 16)),  # LU of the Schur complement (32 > 24 rows)
+@pytest.mark.parametrize("n, z, v, subsystem", [
+    (9, np.array([0, 1, 5]), np.array([2, 3, 7]), None),  # explicit inverse (small)
+    (40, np.arange(0, 8), np.arange(8, 16), None),  # LU of the Schur complement (32 > 24)
+    # block inverse of the Schur complement (32 = 20 + 12 rows), and of the whole W (40
+    # = 20 + 20 rows) without kinematic rows; the block interleaves with the others
+    (40, np.arange(0, 8), np.arange(8, 16), np.r_[10:14, 24:40]),
 ])
-def test_every_linear_solve_path_solves_the_same_system(n, z, v):
+def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
     """_w_solver (explicit inverse of the Schur complement of the position rows for small
-    systems, its LU for large ones, and both without kinematic rows) equals a dense solve
-    of (I / gamma - h J) u = r for a Jacobian whose rows z are rate * e_v; so does the
-    explicit _kinematic_inverse."""
+    systems, by blocks where a subsystem is given, its LU for large ones, and all of them
+    without kinematic rows) equals a dense solve of (I / gamma - h J) u = r for a
+    Jacobian whose rows z are rate * e_v; so does the explicit _kinematic_inverse."""
     from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_solver
 
     rng = np.random.default_rng(5)
@@ -396,7 +399,7 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v):
     w = np.eye(n) / gamma - h * jac
     expected = np.linalg.solve(w, rhs)
     for kinematics in ((z, v, rate), None):
-        solve = _w_solver(jnp.asarray(h * jac), h, gamma, kinematics)
+        solve = jax.jit(_w_solver(jnp.asarray(h * jac), h, gamma, kinematics, subsystem))
         np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-9,
                                    atol=1e-12 * np.abs(expected).max())
     if n - z.size <= 24:
@@ -405,6 +408,36 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v):
                                    atol=1e-12 * np.abs(np.linalg.inv(w)).max())
     with pytest.raises(ValueError, match="must not overlap"):
         _w_solver(jnp.asarray(h * jac), h, gamma, (z, z, rate))
+    if subsystem is not None:
+        with pytest.raises(ValueError, match="not kinematic"):
+            _w_solver(jnp.asarray(h * jac), h, gamma, (z, v, rate), np.r_[0:4, 24:40])
+
+
+def test_block_inverse_under_jit_vmap_grad():
+    """_block_inverse (Gauss-Jordan on a block and on its Schur complement) equals the
+    inverse for a block that is not contiguous, also as members of a vmapped batch; its
+    derivative is d(A^-1) = -A^-1 dA A^-1, forward and reverse."""
+    from rotorjax.dynamics.rosenbrock import _block_inverse
+
+    rng = np.random.default_rng(13)
+    n = 11
+    first = np.array([1, 2, 3, 7, 8, 10])
+    matrices = [5.0 * np.eye(n) + rng.standard_normal((n, n)) for _ in range(3)]
+    matrices[1][first[0], first[0]] = 0.0  # the block needs pivoting
+    inverse = jax.jit(lambda a: _block_inverse(a, first))
+    for matrix in matrices:
+        np.testing.assert_allclose(inverse(jnp.asarray(matrix)), np.linalg.inv(matrix),
+                                   rtol=1e-9, atol=1e-12)
+    batch = jnp.asarray(np.stack(matrices))
+    np.testing.assert_allclose(jax.jit(jax.vmap(lambda a: _block_inverse(a, first)))(batch),
+                               np.linalg.inv(np.asarray(batch)), rtol=1e-9, atol=1e-12)
+    direction = rng.standard_normal((n, n))
+    _, tangent = jax.jvp(inverse, (batch[1],), (jnp.asarray(direction),))
+    inv = np.linalg.inv(matrices[1])
+    np.testing.assert_allclose(tangent, -inv @ direction @ inv, rtol=1e-8, atol=1e-10)
+    grad = jax.jit(jax.grad(lambda a: jnp.trace(_block_inverse(a, first))))(batch[0])
+    inv = np.linalg.inv(matrices[0])
+    np.testing.assert_allclose(grad, -(inv @ inv).T, rtol=1e-8, atol=1e-12)
 
 
 def test_gauss_jordan_inverse_pivots_under_jit_vmap_grad():

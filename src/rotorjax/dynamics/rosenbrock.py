@@ -239,6 +239,12 @@ class LinearisedODETerm(dfx.ODETerm):
     """Optional ``(z_index, v_index, rate)``: the rows ``z_index`` of the field are exactly
     ``rate * y[v_index]`` (positions whose derivative is a scaled velocity). The solver
     then eliminates them from every linear solve (:func:`_kinematic_solver`)."""
+    subsystem: tuple | None = eqx.field(static=True, default=None)
+    """Optional state indices of a block of the other (not kinematic) rows, e.g. the
+    velocities of a linear subsystem such as a flexible housing. Where the rows left after
+    the kinematic elimination are too many for one explicit inverse, the solver inverts
+    this block and its Schur complement separately (:func:`_block_inverse`): two small
+    inverses instead of one large one or an LU."""
 
 
 def _unwrap(terms):
@@ -248,6 +254,14 @@ def _unwrap(terms):
         direction = direction * terms.direction
         terms = terms.term
     return terms, direction
+
+
+def _own_subsystem(terms):
+    """The ``subsystem`` indices of a (possibly wrapped) LinearisedODETerm, else None."""
+    term, _ = _unwrap(terms)
+    if not isinstance(term, LinearisedODETerm) or term.subsystem is None:
+        return None
+    return np.asarray(term.subsystem)
 
 
 def _own_kinematics(terms):
@@ -262,9 +276,16 @@ def _own_kinematics(terms):
 
 EXPLICIT_INVERSE_MAX_SIZE = 24
 """Largest system (after the kinematic elimination) whose ``W^-1`` the solver forms
-explicitly; larger ones keep an LU factorisation and two triangular solves per stage
-(measured: the explicit inverse wins for the 18 x 18 rigid run-up and loses for the
-46 x 46 coupled one, docs/numerics.md "Linear solves")."""
+explicitly in one Gauss-Jordan elimination; larger ones are inverted by blocks where the
+term names a ``subsystem`` (:data:`BLOCK_INVERSE_MAX_SIZE`), else keep an LU
+factorisation and two triangular solves per stage (measured: the one explicit inverse
+wins for the 18 x 18 rigid run-up and loses for the 46 x 46 coupled one,
+docs/numerics.md "Linear solves")."""
+
+BLOCK_INVERSE_MAX_SIZE = 32
+"""Largest block of a block inverse (:func:`_block_inverse`): the ``subsystem`` and the
+rest of the rows left after the kinematic elimination must each fit (the coupled run-up:
+28 housing and 18 rotor and ring rows)."""
 
 
 def _schur_complement(h_jac, h, gamma, z_index, v_index, rate):
@@ -313,6 +334,27 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
     return _take(_take(ordered, back, axis=0), back, axis=1)
 
 
+def _kinematic_block_solver(h_jac, h, gamma, z_index, v_index, rate, subsystem):
+    """``rhs -> (I / gamma - h J)^-1 rhs`` from the explicit inverse of the Schur complement
+    S of the kinematic rows (:func:`_schur_complement`), formed by blocks with the state
+    indices ``subsystem`` as the block eliminated first (:func:`_block_inverse`). Each
+    solve is ``u_o = S^-1 (r_o + gamma (h J_oz) r_z)``, ``u_z = gamma r_z + gamma h rate
+    E u_o``: two matrix-vector products (building the whole ``W^-1`` from ``S^-1`` would
+    cost more than the products it saves at this size)."""
+    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
+        h_jac, h, gamma, z_index, v_index, rate)
+    schur_inverse = _block_inverse(schur, _positions(other, subsystem))
+    back = np.argsort(np.concatenate([other, z_index]))
+
+    def solve(rhs):
+        r_z, r_o = _take(rhs, z_index, axis=0), _take(rhs, other, axis=0)
+        u_o = schur_inverse @ (r_o + gamma * (hj_oz @ r_z))
+        u_z = gamma * r_z + coupling * _take(u_o, v_in_other, axis=0)
+        return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
+
+    return solve
+
+
 def _kinematic_lu_solver(h_jac, h, gamma, z_index, v_index, rate):
     """``rhs -> (I / gamma - h J)^-1 rhs`` by an LU of the Schur complement S
     (:func:`_schur_complement`) and a pair of triangular solves per right-hand side."""
@@ -329,27 +371,88 @@ def _kinematic_lu_solver(h_jac, h, gamma, z_index, v_index, rate):
     return solve
 
 
-def _w_solver(h_jac, h, gamma, kinematics):
+def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
     """``rhs -> (I / gamma - h J)^-1 rhs`` for every stage of one step.
 
     Up to :data:`EXPLICIT_INVERSE_MAX_SIZE` (after the kinematic elimination) the
     inverse is formed once and each solve is one matrix-vector product: a compiled step
     of this size costs per operation, and a product is one where a pair of triangular
-    solves is several. Larger systems keep the LU factorisation.
+    solves is several. Larger systems with a ``subsystem`` (state indices, see
+    :class:`LinearisedODETerm`) whose two blocks fit :data:`BLOCK_INVERSE_MAX_SIZE` form
+    the inverse by blocks (:func:`_block_inverse`); the others keep the LU factorisation.
     """
     n = h_jac.shape[0]
     if kinematics is not None:
-        size = n - np.asarray(kinematics[0]).size
+        z_index = np.asarray(kinematics[0])
+        size = n - z_index.size
         if size <= EXPLICIT_INVERSE_MAX_SIZE:
             inverse = _kinematic_inverse(h_jac, h, gamma, *kinematics)
             return lambda rhs: inverse @ rhs
+        if _fits_blocks(size, subsystem):
+            return _kinematic_block_solver(h_jac, h, gamma, *kinematics, subsystem)
         return _kinematic_lu_solver(h_jac, h, gamma, *kinematics)
     w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
     if n <= EXPLICIT_INVERSE_MAX_SIZE:
         inverse = _gauss_jordan_inverse(w)
         return lambda rhs: inverse @ rhs
+    if _fits_blocks(n, subsystem):
+        inverse = _block_inverse(w, _positions(np.arange(n), subsystem))
+        return lambda rhs: inverse @ rhs
     lu_and_pivots = jsl.lu_factor(w)
     return lambda rhs: jsl.lu_solve(lu_and_pivots, rhs)
+
+
+def _fits_blocks(size, subsystem):
+    """Whether a ``subsystem`` is given and it and the other ``size - len(subsystem)``
+    rows each fit :data:`BLOCK_INVERSE_MAX_SIZE` (and neither is empty)."""
+    if subsystem is None:
+        return False
+    block = np.asarray(subsystem).size
+    return 0 < block < size and max(block, size - block) <= BLOCK_INVERSE_MAX_SIZE
+
+
+def _positions(index, subset):
+    """Positions of the state indices ``subset`` within the sorted state indices ``index``."""
+    index, subset = np.asarray(index), np.unique(np.asarray(subset))
+    positions = np.searchsorted(index, subset)
+    if np.any(positions >= index.size) or not np.array_equal(
+            index[np.minimum(positions, index.size - 1)], subset):
+        raise ValueError("LinearisedODETerm.subsystem must be state indices of rows that "
+                         "are not kinematic")
+    return positions
+
+
+def _block_inverse(matrix, first):
+    """The inverse of ``matrix`` by block elimination: the rows and columns ``first``
+    (static positions) form the block ``A`` inverted first, the others ``D``::
+
+        [A B; C D]^-1 = [A^-1 + A^-1 B T^-1 C A^-1, -A^-1 B T^-1; -T^-1 C A^-1, T^-1],
+        T = D - C A^-1 B,
+
+    with ``A^-1`` and ``T^-1`` by Gauss-Jordan (:func:`_gauss_jordan_inverse`; Golub &
+    Van Loan, *Matrix Computations*, 4th ed., 2013, Sec. 3.2.10 and 3.4). Two eliminations
+    of the blocks' sizes cost far less than one of the whole (the work per pivot column
+    grows with the square of the size). Pivoting stays inside each block: ``A`` itself
+    must be well conditioned, as a diagonal block of ``W = I / gamma - h J`` for a
+    damped linear subsystem (the housing of the coupled run-up) is.
+    """
+    n = matrix.shape[-1]
+    first = np.asarray(first)
+    rest = np.setdiff1d(np.arange(n), first)
+    rows_a, rows_d = _take(matrix, first, axis=0), _take(matrix, rest, axis=0)
+    m_aa, m_ad = _take(rows_a, first, axis=1), _take(rows_a, rest, axis=1)
+    m_da, m_dd = _take(rows_d, first, axis=1), _take(rows_d, rest, axis=1)
+    a_inverse = _gauss_jordan_inverse(m_aa)
+    a_inverse_b = a_inverse @ m_ad
+    c_a_inverse = m_da @ a_inverse
+    t_inverse = _gauss_jordan_inverse(m_dd - m_da @ a_inverse_b)
+    x_ad = -(a_inverse_b @ t_inverse)
+    x_da = -(t_inverse @ c_a_inverse)
+    x_aa = a_inverse - x_ad @ c_a_inverse
+    ordered = jnp.concatenate([jnp.concatenate([x_aa, x_ad], axis=1),
+                               jnp.concatenate([x_da, t_inverse], axis=1)], axis=0)
+    back = np.argsort(np.concatenate([first, rest]))
+    return _take(_take(ordered, back, axis=0), back, axis=1)
 
 
 def _gauss_jordan_inverse(matrix):
@@ -474,7 +577,8 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             z0 = jnp.concatenate([y0_flat, jnp.zeros((1,), y0_flat.dtype)])
             jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
             h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
-        solve_w = _w_solver(h_jac, dt, tableau.gamma, _own_kinematics(terms))
+        solve_w = _w_solver(h_jac, dt, tableau.gamma, _own_kinematics(terms),
+                            _own_subsystem(terms))
         first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
         if self.unroll_stages:
             increments = self._unrolled_stages(increment, t0, dt, y0_flat, h2_dfdt, solve_w,

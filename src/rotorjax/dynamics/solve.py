@@ -98,11 +98,15 @@ def _linearise(t, x, args):
 
 
 def _term(settings, system):
-    """The vector field, with its cheap linearisation and its kinematic rows (dz/dt =
-    omega_ref v, eliminated from the linear solves) for the Rosenbrock solvers."""
+    """The vector field, with its cheap linearisation, its kinematic rows (dz/dt =
+    omega_ref v, eliminated from the linear solves) and, coupled, the housing velocities
+    as the block the linear solves invert on its own, for the Rosenbrock solvers."""
     if isinstance(settings.make_solver(), AbstractRosenbrock):
         z, v = system.layout.kinematic_pairs()
-        return LinearisedODETerm(_vector_field, _linearise, kinematics=(z, v, OMEGA_REF))
+        housing = system.layout.slices()["v_housing"]
+        subsystem = tuple(range(housing.start, housing.stop)) or None
+        return LinearisedODETerm(_vector_field, _linearise, kinematics=(z, v, OMEGA_REF),
+                                 subsystem=subsystem)
     return dfx.ODETerm(_vector_field)
 
 

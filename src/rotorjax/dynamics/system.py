@@ -247,11 +247,23 @@ class RunUpSystem(eqx.Module):
         omega, domega = profile.omega(t), profile.domega(t)
         return omega, domega, unbalance_coefficients(omega, domega, profile.angle(t))
 
+    def _speed_rows(self):
+        """The rows where ``A_1`` and ``A_2`` (and ``F_u``) may be nonzero: the rotor
+        accelerations, the only equations the speed, its rate and the unbalance enter
+        (:meth:`assemble`; tests/test_folded_system.py checks it)."""
+        return self.layout.slices()["v_rotor"]
+
+    def _force_rows(self):
+        """The rows where ``Q`` may be nonzero: every row but the kinematic ones (film
+        forces and torques enter accelerations only; tests/test_folded_system.py)."""
+        return np.setdiff1d(np.arange(self.layout.size), self.layout.kinematic_pairs()[0])
+
     def _affine(self, drive, products):
         """The affine part of the right-hand side from ``products`` = ``(A_0 x, A_1 x,
-        A_2 x)`` (:meth:`_state_products`)."""
+        A_2 x)``, the last two on the speed rows only (:meth:`_state_products`)."""
         omega, domega, unbalance = drive
-        return (products[0] + domega * products[1] + omega * products[2]
+        speed = domega * products[1] + omega * products[2]
+        return (_add_rows(products[0], self._speed_rows(), speed)
                 + self.constant_forcing + self.unbalance_forcing @ unbalance)
 
     def _kernel_inputs(self, film_inputs, omega):
@@ -259,13 +271,17 @@ class RunUpSystem(eqx.Module):
         return (film_inputs + self.kernel_input_speed * omega).reshape(-1, KERNEL_INPUTS)
 
     def _state_products(self, x, omega):
-        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product (a compiled step
-        costs per operation; the stacked matrix is loop-invariant, so XLA builds it once
-        outside the solver's loop)."""
-        n = x.shape[-1]
-        stacked = jnp.concatenate([self.linear_matrices.reshape(-1, n), self.kernel_input_map])
+        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product, ``A_1 x`` and
+        ``A_2 x`` on the speed rows only (:meth:`_speed_rows`; the others are zero). A
+        compiled step costs per operation, and the stacked matrix is loop-invariant, so
+        XLA builds it once outside the solver's loop."""
+        n, rows = x.shape[-1], self._speed_rows()
+        A = self.linear_matrices
+        stacked = jnp.concatenate([A[0], A[1, rows], A[2, rows], self.kernel_input_map])
         products = stacked @ x
-        return products[:3 * n].reshape(3, n), self._kernel_inputs(products[3 * n:], omega)
+        k = rows.stop - rows.start
+        linear = (products[:n], products[n:n + k], products[n + k:n + 2 * k])
+        return linear, self._kernel_inputs(products[n + 2 * k:], omega)
 
     def vector_field(self, t, x, profile):
         drive = self._drive(t, profile)
@@ -275,21 +291,31 @@ class RunUpSystem(eqx.Module):
 
     def linearise(self, t, x, profile):
         """``(f, df/dx, df/dt)`` at (t, x): the right-hand side, its Jacobian and its time
-        derivative, with the film kernel differentiated alone (class docstring)."""
+        derivative, with the film kernel differentiated alone (class docstring).
+
+        Products run over the rows that can be nonzero only: ``A_1``, ``A_2`` on the speed
+        rows, ``Q blockdiag(dG/dZ) P`` on the force rows (:meth:`_speed_rows`,
+        :meth:`_force_rows`; decided by the layout, so also under ``jit`` and ``vmap``).
+        """
         drive, drive_rate = jax.jvp(lambda s: self._drive(s, profile), (t,), (1.0,))
         (omega, domega, _), (omega_rate, domega_rate, unbalance_rate) = drive, drive_rate
         linear, Z = self._state_products(x, omega)
         outputs, slopes = self.film_bank.outputs_and_slopes(Z)
         Q, P, A = self.kernel_output_map, self.kernel_input_map, self.linear_matrices
-        n_films = slopes.shape[0]
-        # Q blockdiag(dG/dZ) P, with the film blocks as one batched product.
-        QG = jnp.einsum("nfo,fok->nfk", Q.reshape(-1, n_films, KERNEL_OUTPUTS), slopes)
-        QG = QG.reshape(Q.shape[0], -1)
+        n, n_films = x.shape[-1], slopes.shape[0]
+        speed, force = self._speed_rows(), self._force_rows()
+        # Q blockdiag(dG/dZ) P on the force rows: blockdiag(dG/dZ) P as one batched product
+        # over the films, then one product with those rows of Q.
+        GP = jnp.einsum("fok,fkn->fon", slopes, P.reshape(n_films, KERNEL_INPUTS, n))
+        QGP = _take_rows(Q, force) @ GP.reshape(-1, n)
+        Gp = jnp.einsum("fok,fk->fo", slopes,
+                        self.kernel_input_speed.reshape(n_films, KERNEL_INPUTS))
         f = self._affine(drive, linear) + Q @ outputs.reshape(-1)
-        jacobian = A[0] + domega * A[1] + omega * A[2] + QG @ P
-        dfdt = ((domega_rate * A[1] + omega_rate * A[2]) @ x
-                + self.unbalance_forcing @ unbalance_rate
-                + omega_rate * (QG @ self.kernel_input_speed))
+        jacobian = _add_rows(_add_rows(A[0], speed, domega * A[1, speed] + omega * A[2, speed]),
+                             force, QGP)
+        dfdt = (_add_rows(omega_rate * (Q @ Gp.reshape(-1)), speed,
+                          domega_rate * linear[1] + omega_rate * linear[2])
+                + self.unbalance_forcing @ unbalance_rate)
         return f, jacobian, dfdt
 
     # -- sampled output channels (docs/results.md) ------------------------------------
@@ -319,6 +345,32 @@ class RunUpSystem(eqx.Module):
     def initial_state(self):
         """Everything centred and at rest."""
         return jnp.zeros(self.layout.size)
+
+
+def _runs(index):
+    """The static sorted ``index`` (a slice or indices) as ``(start, stop)`` runs."""
+    if isinstance(index, slice):
+        return [(index.start, index.stop)]
+    index = np.asarray(index)
+    breaks = np.flatnonzero(np.diff(index) != 1) + 1
+    return [(int(run[0]), int(run[-1]) + 1) for run in np.split(index, breaks)]
+
+
+def _take_rows(x, index):
+    """Rows ``index`` (static, sorted) of ``x`` as slices of its runs (one fused copy)."""
+    pieces = [x[a:b] for a, b in _runs(index)]
+    return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces)
+
+
+def _add_rows(x, index, values):
+    """``x`` with ``values`` added to its rows ``index`` (static, sorted): one fused
+    concatenation of row slices, where ``x.at[index].add`` would be a scatter."""
+    pieces, start, taken = [], 0, 0
+    for a, b in _runs(index):
+        pieces += [x[start:a], x[a:b] + values[taken:taken + b - a]]
+        start, taken = b, taken + b - a
+    pieces.append(x[start:])
+    return jnp.concatenate(pieces)
 
 
 def _coordinate_scale(T, dof_names, length_scale):
