@@ -309,9 +309,26 @@ def _schur_complement(h_jac, h, gamma, z_index, v_index, rate):
     hj_oo, hj_oz = _take(hj_o, other, axis=1), _take(hj_o, z_index, axis=1)
     coupling = gamma * h * rate
     # E puts column j of hJ_oz at column v_j.
-    schur = (jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo).at[:, v_in_other].add(
-        -coupling * hj_oz)
+    schur = _add_columns(jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo, v_in_other,
+                         -coupling * hj_oz)
     return schur, hj_oz, other, v_in_other, coupling
+
+
+def _add_columns(x, index, values):
+    """``x.at[:, index].add(values)`` for static ``index``: where ``index`` is sorted, one
+    fused concatenation of column slices instead of a scatter (the kinematic pairs of a
+    state layout are); otherwise the scatter."""
+    index = np.asarray(index)
+    if np.any(np.diff(index) <= 0):
+        return x.at[:, index].add(values)
+    breaks = np.flatnonzero(np.diff(index) != 1) + 1
+    pieces, start, taken = [], 0, 0
+    for run in np.split(index, breaks):
+        a, b = int(run[0]), int(run[-1]) + 1
+        pieces += [x[:, start:a], x[:, a:b] + values[:, taken:taken + b - a]]
+        start, taken = b, taken + b - a
+    pieces.append(x[:, start:])
+    return jnp.concatenate(pieces, axis=1)
 
 
 def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
@@ -337,19 +354,22 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
 def _kinematic_block_solver(h_jac, h, gamma, z_index, v_index, rate, subsystem):
     """``rhs -> (I / gamma - h J)^-1 rhs`` from the explicit inverse of the Schur complement
     S of the kinematic rows (:func:`_schur_complement`), formed by blocks with the state
-    indices ``subsystem`` as the block eliminated first (:func:`_block_inverse`). Each
-    solve is ``u_o = S^-1 (r_o + gamma (h J_oz) r_z)``, ``u_z = gamma r_z + gamma h rate
-    E u_o``: two matrix-vector products (building the whole ``W^-1`` from ``S^-1`` would
-    cost more than the products it saves at this size)."""
+    indices ``subsystem`` as the block eliminated first (:func:`_block_inverse`).
+
+    The rows o of ``W^-1`` are ``G = [S^-1, C]`` (:func:`_kinematic_inverse`), kept with
+    their columns in the state's order, so a solve is one product ``u_o = G rhs`` and one
+    fused expression ``u_z = gamma r_z + gamma h rate E u_o`` that also puts every row in
+    its place (the rows z of ``W^-1`` are never formed)."""
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
     schur_inverse = _block_inverse(schur, _positions(other, subsystem))
+    ordered = jnp.concatenate([schur_inverse, gamma * (schur_inverse @ hj_oz)], axis=1)
     back = np.argsort(np.concatenate([other, z_index]))
+    rows_o = _take(ordered, back, axis=1)
 
     def solve(rhs):
-        r_z, r_o = _take(rhs, z_index, axis=0), _take(rhs, other, axis=0)
-        u_o = schur_inverse @ (r_o + gamma * (hj_oz @ r_z))
-        u_z = gamma * r_z + coupling * _take(u_o, v_in_other, axis=0)
+        u_o = rows_o @ rhs
+        u_z = gamma * _take(rhs, z_index, axis=0) + coupling * _take(u_o, v_in_other, axis=0)
         return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
 
     return solve
