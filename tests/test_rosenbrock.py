@@ -378,6 +378,7 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
 
 @pytest.mark.parametrize("n, z, v, subsystem", [
     (9, np.array([0, 1, 5]), np.array([2, 3, 7]), None),  # explicit inverse (small)
+    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None),  # velocities out of order
     (40, np.arange(0, 8), np.arange(8, 16), None),  # LU of the Schur complement (32 > 24)
     # block inverse of the Schur complement (32 = 20 + 12 rows), and of the whole W (40
     # = 20 + 20 rows) without kinematic rows; the block interleaves with the others
