@@ -37,8 +37,9 @@ def random_state(system, seed=0, size=0.3):
 
 
 def assert_structural_rows(system):
-    """``A_1``, ``A_2`` and ``F_u`` vanish off the speed rows and ``Q`` off the force rows:
-    the products of ``linearise`` and the right-hand side skip those rows."""
+    """``A_1``, ``A_2`` and ``F_u`` vanish off the speed rows, ``Q`` off the force rows, and
+    the kinematic rows of ``A_0`` are ``omega_ref e_v``: the products of ``linearise`` and
+    the right-hand side skip or shortcut those rows."""
     n = system.layout.size
     off_speed = np.ones(n, bool)
     off_speed[system._speed_rows()] = False
@@ -50,6 +51,11 @@ def assert_structural_rows(system):
         assert np.all(np.asarray(matrix)[off_speed] == 0.0)
         assert np.any(np.asarray(matrix)[~off_speed] != 0.0)
     assert np.all(np.asarray(system.kernel_output_map)[off_force] == 0.0)
+    # A_0's kinematic rows are exactly omega_ref at the velocity (taken as omega_ref x_v)
+    z, v = system.layout.kinematic_pairs()
+    expected = np.zeros((len(z), n))
+    expected[np.arange(len(z)), v] = OMEGA_REF
+    np.testing.assert_array_equal(np.asarray(system.linear_matrices[0])[list(z)], expected)
 
 
 def semi_floating(model):

@@ -271,17 +271,24 @@ class RunUpSystem(eqx.Module):
         return (film_inputs + self.kernel_input_speed * omega).reshape(-1, KERNEL_INPUTS)
 
     def _state_products(self, x, omega):
-        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product, ``A_1 x`` and
-        ``A_2 x`` on the speed rows only (:meth:`_speed_rows`; the others are zero). A
-        compiled step costs per operation, and the stacked matrix is loop-invariant, so
-        XLA builds it once outside the solver's loop."""
-        n, rows = x.shape[-1], self._speed_rows()
+        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product over the rows that
+        can be nonzero: ``A_0`` on the force rows (its kinematic rows are exactly
+        ``omega_ref x_v``, taken as that), ``A_1`` and ``A_2`` on the speed rows only
+        (:meth:`_speed_rows`, :meth:`_force_rows`). A compiled step costs per operation,
+        and the stacked matrix is loop-invariant, so XLA builds it once outside the
+        solver's loop."""
+        speed, force = self._speed_rows(), self._force_rows()
+        z_index, v_index = self.layout.kinematic_pairs()
         A = self.linear_matrices
-        stacked = jnp.concatenate([A[0], A[1, rows], A[2, rows], self.kernel_input_map])
+        stacked = jnp.concatenate([_take_rows(A[0], force), A[1, speed], A[2, speed],
+                                   self.kernel_input_map])
         products = stacked @ x
-        k = rows.stop - rows.start
-        linear = (products[:n], products[n:n + k], products[n + k:n + 2 * k])
-        return linear, self._kernel_inputs(products[n + 2 * k:], omega)
+        m, k = force.size, speed.stop - speed.start
+        kinematic = OMEGA_REF * _take_rows(x, np.asarray(v_index))
+        back = np.argsort(np.concatenate([force, np.asarray(z_index, dtype=int)]))
+        a0x = _take_rows(jnp.concatenate([products[:m], kinematic]), back)
+        linear = (a0x, products[m:m + k], products[m + k:m + 2 * k])
+        return linear, self._kernel_inputs(products[m + 2 * k:], omega)
 
     def vector_field(self, t, x, profile):
         drive = self._drive(t, profile)
@@ -348,7 +355,8 @@ class RunUpSystem(eqx.Module):
 
 
 def _runs(index):
-    """The static sorted ``index`` (a slice or indices) as ``(start, stop)`` runs."""
+    """The static ``index`` (a slice or indices) as ``(start, stop)`` runs of consecutive
+    indices, in its order."""
     if isinstance(index, slice):
         return [(index.start, index.stop)]
     index = np.asarray(index)
@@ -357,7 +365,8 @@ def _runs(index):
 
 
 def _take_rows(x, index):
-    """Rows ``index`` (static, sorted) of ``x`` as slices of its runs (one fused copy)."""
+    """Rows ``index`` (static) of ``x`` as slices of its runs of consecutive indices (one
+    fused copy where a gather would be a separate operation)."""
     pieces = [x[a:b] for a, b in _runs(index)]
     return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces)
 
