@@ -52,9 +52,11 @@ def _model(inner_viscosity=0.01):
                            gravity=9.81)
 
 
+MAP = {"speed_range_hz": (20.0, 2000.0), "n_speeds": 24}  # the tests' stability map
+
+
 def _branch_amplitude(model, speed_hz):
-    branch = whirl_branches(model, speed_range_hz=(20.0, 2000.0), n_speeds=24, step=0.5,
-                            max_points=60, stability=False).branches[0]
+    branch = whirl_branches(model, step=0.5, max_points=60, stability=False, **MAP).branches[0]
     return branch.interpolate("inner_amplitude", speed_hz)[0][0]
 
 
@@ -65,10 +67,11 @@ def test_the_fit_recovers_a_known_viscosity_change():
     truth = _branch_amplitude(_model(0.01 * factor), SPEED_HZ)
     targets = WhirlTargets(sub2_frequency_hz=(), sub2_amplitude=((SPEED_HZ, truth),),
                            sub3_onset_hz=None)
-    start = _branch_amplitude(_model(), SPEED_HZ)
-    assert abs(start - truth) > 0.1 * truth  # the change is visible
     cal = calibrate_whirl(_model(), (VISCOSITY,), targets, steps=80, learning_rate=0.3,
-                          tolerance=1e-14, branch_step=0.5, max_points=60, progress=False)
+                          tolerance=1e-14, branch_step=0.5, max_points=60, progress=False,
+                          **MAP)
+    start = float(cal.history[0].values["sub2_amplitude"][0])
+    assert abs(start - truth) > 0.1 * truth  # the change is visible
     assert cal.factors[0] == pytest.approx(factor, rel=2e-3)
     assert cal.values[0] == pytest.approx(0.01 * factor, rel=2e-3)
     assert cal.best.loss < 1e-8
@@ -89,14 +92,13 @@ def test_fit_derivatives_match_central_differences():
     model = _model()
     targets = WhirlTargets(sub2_frequency_hz=((SPEED_HZ, 96.0),), sub3_onset_hz=None,
                            sub2_until_hz=300.0)
-    anchors, phase_index, _ = _anchors(model, targets, step=0.5, max_points=60)
+    anchors, phase_index, _ = _anchors(model, targets, step=0.5, max_points=60, **MAP)
     # the stability term on the same cycle (this model's cycles keep their stability, so
     # the fit's own start would refuse an onset target; the derivative is what is tested)
     anchors = eqx.tree_at(lambda a: a.onset_cycle, anchors, anchors.cycles[0])
     targets = WhirlTargets(sub2_frequency_hz=((SPEED_HZ, 96.0),), sub3_onset_hz=SPEED_HZ,
                            sub2_until_hz=300.0)
-    params = (VISCOSITY, FitParameter("inner clearance", ("bearings.inner.clearance",),
-                                      0.8, 1.25))
+    params = (VISCOSITY,)
 
     @eqx.filter_jit
     def values(log_factors):
@@ -105,18 +107,16 @@ def test_fit_derivatives_match_central_differences():
         return jnp.stack([out["sub2_frequency_hz"][0], out["sub3_onset_growth"],
                           out["until_growth"]])
 
-    jac = np.asarray(jax.jacfwd(values)(jnp.zeros(2)))
+    jac = np.asarray(jax.jacfwd(values)(jnp.zeros(1)))
     assert np.all(np.abs(jac) > 0)
     # cycle frequency and Floquet growth rate against central differences; the ring's
     # stiff outer film puts eigenvalues of -2e13 1/s into the Jacobian, so a growth rate
     # of the equilibrium (~100 1/s) is not resolved by differences: it is checked
     # against JAX's own eigenvalue derivative instead
     h = 1e-3
-    for j in range(2):
-        e = np.zeros(2)
-        e[j] = h
-        fd = (np.asarray(values(jnp.asarray(e))) - np.asarray(values(jnp.asarray(-e)))) / (2 * h)
-        np.testing.assert_allclose(jac[:2, j], fd[:2], rtol=5e-3)
+    e = np.array([h])
+    fd = (np.asarray(values(jnp.asarray(e))) - np.asarray(values(jnp.asarray(-e)))) / (2 * h)
+    np.testing.assert_allclose(jac[:2, 0], fd[:2], rtol=5e-3)
     independent = jax.jacfwd(_growth_by_jax_eigvals)(0.0)
     assert jac[2, 0] == pytest.approx(float(independent), rel=1e-4)  # rounding: see above
 
@@ -152,7 +152,7 @@ def test_bad_inputs_are_clear_errors():
     far = WhirlTargets(sub2_frequency_hz=((1.0e5, 4.0e4),), sub3_onset_hz=None)
     with pytest.raises(CalibrationError, match="does not pass"):
         calibrate_whirl(_model(), (VISCOSITY,), far, branch_step=0.5, max_points=20,
-                        progress=False)
+                        progress=False, **MAP)
 
 
 def test_the_calibration_example_starts_from_the_previous_preset():

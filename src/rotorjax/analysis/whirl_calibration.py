@@ -256,10 +256,10 @@ def _interpolated_cycle(branch, speed_hz):
     return jnp.asarray(y)
 
 
-def _anchors(model, targets, *, step, max_points):
+def _anchors(model, targets, *, step, max_points, speed_range_hz=(5.0, 3500.0), n_speeds=96):
     """Continue the starting model's Sub 2 branch; warm starts and slopes from it."""
     system = build_system(model)
-    smap = stability_map(system)
+    smap = stability_map(system, speed_range_hz=speed_range_hz, n_speeds=n_speeds)
     hopf = [h for h in smap.hopf_points
             if h.destabilising and h.forward and h.regime == Regime.SUB2]
     if not hopf:
@@ -314,6 +314,7 @@ def calibrate_whirl(model, parameters, targets: WhirlTargets = WhirlTargets(), *
                     steps: int = 40, learning_rate: float = 0.3, decay: float = 0.95,
                     tolerance: float = 1e-4,
                     branch_step: float = 0.1, max_points: int = 250,
+                    speed_range_hz=(5.0, 3500.0), n_speeds: int = 96,
                     progress: bool = True) -> Calibration:
     """Fit ``parameters`` (:class:`FitParameter`) of ``model`` (a rigid-shell
     Turbocharger) so that its predicted Sub 2 branch meets ``targets`` (module
@@ -321,15 +322,18 @@ def calibrate_whirl(model, parameters, targets: WhirlTargets = WhirlTargets(), *
     ``learning_rate * decay^k`` at step k), ``steps`` iterations at most, stopping when
     the loss (sum of squared relative errors) is below ``tolerance``.
 
-    Returns the best iterate (:class:`Calibration`); confirm it with run-ups, which the
-    predictor approximates (docs/whirl_branches.md).
+    The starting branch comes from the stability map over ``speed_range_hz`` at
+    ``n_speeds`` speeds and pseudo-arclength steps of ``branch_step`` (at most
+    ``max_points``). Returns the best iterate (:class:`Calibration`); confirm it with
+    run-ups, which the predictor approximates (docs/whirl_branches.md).
     """
     parameters = tuple(parameters)
     if not parameters:
         raise ValueError("calibrate_whirl: give at least one FitParameter")
     resolve_all(model, [path for p in parameters for path in p.paths])  # names bad paths
     start = time.perf_counter()
-    anchors, phase_index, _ = _anchors(model, targets, step=branch_step, max_points=max_points)
+    anchors, phase_index, _ = _anchors(model, targets, step=branch_step, max_points=max_points,
+                                       speed_range_hz=speed_range_hz, n_speeds=n_speeds)
 
     @eqx.filter_jit
     def evaluate(z, anchors):
