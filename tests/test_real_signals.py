@@ -58,7 +58,7 @@ compressor_nose = 0
 [model]
 n_modes = 4
 """
-T_END = "0.8"  # 8 segments of 0.1 s
+T_END = "1.6"  # 16 segments of 0.1 s: solving outlasts the random wait (0-0.5 s) after the first
 
 
 _RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
