@@ -74,14 +74,14 @@ def _summary(model):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/calibration"))
-    parser.add_argument("--steps", type=int, default=30)
+    parser.add_argument("--steps", type=int, default=120)
     parser.add_argument("--confirm", action="store_true",
                         help="full run-ups of the start and of the fit")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     start = starting_model()
     cal = rj.calibrate_whirl(start, (JOURNAL, OUTER_LENGTH), TARGETS, steps=args.steps,
-                             learning_rate=0.2, tolerance=1e-6)
+                             learning_rate=0.2, decay=0.99, tolerance=1e-6)
     print(cal.table())
     best = cal.best
     print("predicted:", {k: np.round(np.asarray(v), 2).tolist() for k, v in best.values.items()})

@@ -67,7 +67,7 @@ def test_the_fit_recovers_a_known_viscosity_change():
     truth = _branch_amplitude(_model(0.01 * factor), SPEED_HZ)
     targets = WhirlTargets(sub2_frequency_hz=(), sub2_amplitude=((SPEED_HZ, truth),),
                            sub3_onset_hz=None)
-    cal = calibrate_whirl(_model(), (VISCOSITY,), targets, steps=80, learning_rate=0.3,
+    cal = calibrate_whirl(_model(), (VISCOSITY,), targets, steps=80, learning_rate=0.3, decay=0.95,
                           tolerance=1e-14, branch_step=0.5, max_points=60, progress=False,
                           **MAP)
     start = float(cal.history[0].values["sub2_amplitude"][0])

@@ -311,7 +311,7 @@ def _until_anchor(system, smap, branch, targets):
 
 
 def calibrate_whirl(model, parameters, targets: WhirlTargets = WhirlTargets(), *,
-                    steps: int = 40, learning_rate: float = 0.3, decay: float = 0.95,
+                    steps: int = 120, learning_rate: float = 0.2, decay: float = 0.99,
                     tolerance: float = 1e-4,
                     branch_step: float = 0.1, max_points: int = 250,
                     speed_range_hz=(5.0, 3500.0), n_speeds: int = 96,
