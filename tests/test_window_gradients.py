@@ -7,8 +7,10 @@ constant 300 Hz, all seven parameters in one vector of log scale factors: three
 compiled programs in all (the batched values, the forward and the reverse pass).
 """
 
-import jax
-import jax.numpy as jnp
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from test_runup import small_turbocharger
@@ -33,18 +35,23 @@ def quantity(log_scale, adjoint="reverse"):
                               adjoint=adjoint)
 
 
+CHILD = Path(__file__).parent / "_window_gradients_child.py"
+TIMEOUT_S = 900  # the three programs compile and run in about 1-2 minutes
+
+
 @pytest.fixture(scope="module")
-def derivatives():
-    n = len(PARAMETERS)
-    x0 = jnp.zeros(n)
-    shifts = STEP * np.eye(n)
-    points = jnp.concatenate([x0[None], x0 + shifts, x0 - shifts])
-    values = jax.jit(jax.vmap(quantity))(points)  # vmap: the batched solve
-    central = (values[1:n + 1] - values[n + 1:]) / (2 * STEP)
-    forward = jax.jit(jax.vmap(lambda d: jax.jvp(lambda x: quantity(x, "forward"),
-                                                 (x0,), (d,))[1]))(jnp.eye(n))
-    reverse = jax.jit(jax.grad(quantity))(x0)
-    return values[0], np.asarray(central), np.asarray(forward), np.asarray(reverse)
+def derivatives(tmp_path_factory):
+    """Values, central differences, forward and reverse derivatives, from a child process
+    (tests/_window_gradients_child.py says why)."""
+    out = tmp_path_factory.mktemp("window_gradients") / "derivatives.npz"
+    try:
+        subprocess.run([sys.executable, str(CHILD), str(out)], check=True,
+                       timeout=TIMEOUT_S, cwd=CHILD.parent)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the window derivatives did not finish in {TIMEOUT_S} s (XLA:CPU "
+                    "deadlock of the batched solve?)")
+    data = np.load(out)
+    return float(data["value"]), data["central"], data["forward"], data["reverse"]
 
 
 @pytest.mark.slow
