@@ -271,3 +271,18 @@ def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp
                                swept.member(2)["journal_disp"].values[:n], rtol=1e-9,
                                atol=1e-15)
     assert rj.SweepResult.load(tmp_path).status == ["ok"] * 6
+
+
+def test_a_member_file_a_lost_worker_left_unreadable_starts_again(tmp_path):
+    import h5py
+
+    from rotorjax.io.sweeps import _member_recorder
+
+    path = tmp_path / "member_00003.h5"
+    path.write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 64)  # torn in its first write
+    recorder = _member_recorder(path)
+    recorder.close()
+    assert not path.exists() or h5py.is_hdf5(path)
+    if path.exists():
+        with h5py.File(path, "r"):
+            pass  # a fresh, readable file

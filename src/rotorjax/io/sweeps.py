@@ -48,7 +48,7 @@ from rotorjax.dynamics.runup import (
 )
 from rotorjax.dynamics.solve import SolverSettings
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
-from rotorjax.io.results import HDF5Recorder, RunUpResult
+from rotorjax.io.results import HDF5Recorder, ResultFileError, RunUpResult, read_checkpoint
 from rotorjax.model.housing_source import as_housing_source
 from rotorjax.model.parameter_paths import check_values, is_housing_path
 
@@ -180,6 +180,20 @@ def _clear_members(out):
                     file.unlink()
 
 
+def _member_recorder(path: Path) -> HDF5Recorder:
+    """The recorder of one member's file: it resumes what an earlier attempt committed.
+    A file with nothing committed, or one that cannot be read (a worker lost while it
+    wrote it, e.g. killed in its first write), holds nothing to keep: it starts again."""
+    if path.is_file():
+        try:
+            checkpoint = read_checkpoint(path)
+        except (ResultFileError, OSError):
+            checkpoint = None
+        if checkpoint is None:
+            path.unlink()
+    return HDF5Recorder(path, resume=path.is_file())
+
+
 def run_batch(model, paths, values, indices, profile, t_end, settings, coupling, out,
               progress=False, batch_size=None, compile_cache=None, housing=None):
     """Run members ``indices`` (rows of ``values``) as one vmapped batch and summarise
@@ -215,7 +229,7 @@ def run_batch(model, paths, values, indices, profile, t_end, settings, coupling,
         files = [file(out, i) for i in indices]
         files[0].parent.mkdir(parents=True, exist_ok=True)
         member_file(out, 0).parent.mkdir(parents=True, exist_ok=True)
-        recorders = [HDF5Recorder(f, resume=f.is_file()) for f in files]
+        recorders = [_member_recorder(f) for f in files]
     try:
         outcomes = simulate_sweep(model, paths, rows, profile, recorders=recorders,
                                   coupling=coupling, settings=settings, t_end=t_end,
