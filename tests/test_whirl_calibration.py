@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from test_whirl_branches import _model as _rigid_rotor
 
 import rotorjax as rj
 from rotorjax.analysis.stability_map import linearised
@@ -35,21 +36,15 @@ from rotorjax.analysis.whirl_calibration import (
     fitted_model,
     predicted,
 )
-from rotorjax.model.parameter_paths import ParameterPathError
+from rotorjax.model.parameter_paths import ParameterPathError, set_parameters
 
 VISCOSITY = FitParameter("inner viscosity", ("bearings.inner.viscosity",), 0.5, 2.0)
 SPEED_HZ = 189.5  # on both branches (the cycles grow steeply above the Hopf point)
 
 
 def _model(inner_viscosity=0.01):
-    inner = rj.Film(radius=0.01, length=0.01, clearance=50e-6, viscosity=inner_viscosity)
-    outer = rj.Film(radius=0.01, length=0.05, clearance=1e-6, viscosity=0.1)
-    bearing = rj.FloatingRingBearing(node=0, inner=inner, outer=outer, ring_mass=0.01,
-                                     ring_inertia=1e-3)
-    rotor = rj.Rotor.from_matrices(np.eye(2), np.zeros((2, 2)), dof_names=("x0", "y0"))
-    return rj.Turbocharger(rotor=rotor, bearings=(bearing,), bearing_names=("bearing",),
-                           probe_nodes=(0,), probe_names=("journal",), n_modes=0,
-                           gravity=9.81)
+    """The rigid rotor of tests/test_whirl_branches.py with the given inner viscosity."""
+    return set_parameters(_rigid_rotor(9.81), ["bearings.inner.viscosity"], [inner_viscosity])
 
 
 MAP = {"speed_range_hz": (20.0, 2000.0), "n_speeds": 24}  # the tests' stability map
