@@ -414,6 +414,47 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
             _w_solver(jnp.asarray(h * jac), h, gamma, (z, v, rate), np.r_[0:4, 24:40])
 
 
+def test_kinematic_inverse_derivatives_are_the_inverse_s_under_jit_vmap():
+    """The derivative of _kinematic_inverse (its own rule, two products) equals JAX's
+    derivative of a dense inverse of W = I / gamma - M, M = h_jac on the rows o and
+    h rate E on the rows z, with respect to h_jac, h and rate, forward and reverse; the
+    rows z of h_jac do not enter."""
+    from rotorjax.dynamics.rosenbrock import _kinematic_inverse
+
+    rng = np.random.default_rng(17)
+    n, z, v = 9, np.array([0, 1, 5]), np.array([7, 3, 2])
+    gamma = 0.21
+    h_jac = jnp.asarray(rng.standard_normal((n, n)) * 0.3)
+    h, rate = jnp.asarray(1e-4), jnp.asarray(6.3e3)
+
+    def dense(h_jac, h, rate):
+        kinematic = jnp.zeros((n, n)).at[z, v].set(h * rate)
+        m = jnp.where(np.isin(np.arange(n), z)[:, None], kinematic, h_jac)
+        return jnp.linalg.inv(jnp.eye(n) / gamma - m)
+
+    def ours(h_jac, h, rate):
+        return _kinematic_inverse(h_jac, h, gamma, z, v, rate)
+
+    np.testing.assert_allclose(jax.jit(ours)(h_jac, h, rate), dense(h_jac, h, rate),
+                               rtol=1e-10, atol=1e-12)
+    directions = (jnp.asarray(rng.standard_normal((n, n))), jnp.asarray(2e-5),
+                  jnp.asarray(40.0))
+    _, tangent = jax.jit(lambda *a: jax.jvp(ours, a, directions))(h_jac, h, rate)
+    _, expected = jax.jvp(dense, (h_jac, h, rate), directions)
+    np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-10)
+    weights = jnp.asarray(rng.standard_normal((n, n)))
+    grads = jax.jit(jax.grad(lambda *a: jnp.sum(weights * ours(*a)), argnums=(0, 1, 2)))(
+        h_jac, h, rate)
+    expected = jax.grad(lambda *a: jnp.sum(weights * dense(*a)), argnums=(0, 1, 2))(
+        h_jac, h, rate)
+    for got, want in zip(grads, expected):
+        np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-10)
+    np.testing.assert_array_equal(np.asarray(grads[0])[z], 0.0)
+    batch = jnp.stack([h_jac, 0.5 * h_jac])
+    batched = jax.jit(jax.vmap(jax.grad(lambda a: jnp.sum(weights * ours(a, h, rate)))))(batch)
+    np.testing.assert_allclose(batched[0], grads[0], rtol=1e-12)
+
+
 def test_block_inverse_under_jit_vmap_grad():
     """_block_inverse (Gauss-Jordan on a block and on its Schur complement) equals the
     inverse for a block that is not contiguous, also as members of a vmapped batch; its

@@ -46,6 +46,7 @@ Coefficients:
 """
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from typing import ClassVar
 
@@ -337,7 +338,44 @@ def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
 
         u_o = S^-1 r_o + C r_z,                 C = gamma S^-1 (h J_oz),
         u_z = gamma h rate E (S^-1 r_o + C r_z) + gamma r_z.
+
+    The rows z of ``h_jac`` are not read: they are ``h rate E`` by the term's
+    ``kinematics``. Differentiated as the inverse it is (:func:`_inverse_of_w`), not
+    through the elimination.
     """
+    return _inverse_of_w(gamma, tuple(np.asarray(z_index).tolist()),
+                         tuple(np.asarray(v_index).tolist()))(h_jac, h, rate)
+
+
+@functools.lru_cache(maxsize=64)
+def _inverse_of_w(gamma, z_index, v_index):
+    """``(h_jac, h, rate) -> W^-1`` for one static kinematic structure, with the inverse's own
+    derivative: ``W = I / gamma - M`` with ``M`` the rows o of ``h_jac`` and the rows z
+    ``h rate E``, so ``d(W^-1) = W^-1 dM W^-1``, two products, where the derivative
+    through the Schur complement, the elimination and the reordering is several dozen
+    small operations (in reverse mode, each a padded cotangent of the whole matrix)."""
+    z_index, v_index = np.asarray(z_index, dtype=int), np.asarray(v_index, dtype=int)
+
+    @jax.custom_jvp
+    def inverse(h_jac, h, rate):
+        return _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate)
+
+    @inverse.defjvp
+    def _jvp(primals, tangents):
+        (h_jac, h, rate), (dh_jac, dh, drate) = primals, tangents
+        x = inverse(h_jac, h, rate)
+        # dM: the rows o of dh_jac, and d(h rate) at the entries (z_j, v_j)
+        other = np.setdiff1d(np.arange(h_jac.shape[-1]), z_index)
+        through_films = _take(x, other, axis=1) @ (_take(dh_jac, other, axis=0) @ x)
+        through_step = (rate * dh + h * drate) * (_take(x, z_index, axis=1)
+                                                  @ _take(x, v_index, axis=0))
+        return x, through_films + through_step
+
+    return inverse
+
+
+def _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate):
+    """:func:`_kinematic_inverse`, computed (the derivative is :func:`_inverse_of_w`'s)."""
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
     schur_inverse = _gauss_jordan_inverse(schur)
