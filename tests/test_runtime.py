@@ -82,3 +82,12 @@ def test_the_compiled_solve_has_no_host_callback_so_the_persistent_cache_keeps_i
     assert "callback" not in jaxpr
     with pytest.raises(ValueError, match="sample times must increase inside"):
         solve_window(system, profile, system.initial_state(), 0.0, 1e-2, np.flip(ts))
+
+
+def test_the_compilation_cache_keeps_every_program():
+    """Also programs compiled in under a second (a run-up compiles some hundred of them):
+    conftest turned the cache on with enable_compilation_cache."""
+    import jax
+
+    assert jax.config.jax_persistent_cache_min_compile_time_secs == 0.0
+    assert jax.config.jax_persistent_cache_min_entry_size_bytes == 0

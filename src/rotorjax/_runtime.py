@@ -17,6 +17,10 @@ that for a run-up (``--no-pin`` leaves the scheduler free).
 
 The compilation cache (JAX's persistent cache) keeps compiled solves between
 processes, so a second CLI run of the same model structure does not compile again;
+it keeps every compiled program, however quick its compile: a run-up also compiles
+some hundred small programs (the model build, the analysis), each under a second, and
+skipping them made a repeated run of a small model compile for 6 of its 16 s
+(measured: 16 s with a 1 s threshold, 10 s keeping all);
 the CLI turns it on (``--no-compile-cache`` turns it off) in ``ROTORJAX_CACHE_DIR``, by
 default ``$XDG_CACHE_HOME/rotorjax/jax`` (``~/.cache/rotorjax/jax``).
 """
@@ -61,7 +65,7 @@ def enable_compilation_cache(path: Path | None = None) -> Path:
     path = cache_dir() if path is None else Path(path)
     path.mkdir(parents=True, exist_ok=True)
     jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)  # docstring
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
     return path
 
