@@ -15,6 +15,8 @@ whirl is Sub 2). Checks that could fail:
 - a bad range, a bad path or a target the branch does not reach is a clear error.
 """
 
+import functools
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -82,6 +84,14 @@ def _growth_by_jax_eigvals(log_viscosity, speed_hz=300.0):
     return jnp.max(jnp.real(jnp.linalg.eigvals(J)))
 
 
+@functools.cache
+def _independent_growth():
+    """``_growth_by_jax_eigvals`` at the start and its derivative, from one (eager) jvp,
+    shared by the two tests that check against them (the eager pass takes seconds)."""
+    value, slope = jax.jvp(_growth_by_jax_eigvals, (0.0,), (1.0,))
+    return float(value), float(slope)
+
+
 @pytest.mark.slow
 def test_fit_derivatives_match_central_differences():
     model = _model()
@@ -112,8 +122,7 @@ def test_fit_derivatives_match_central_differences():
     e = np.array([h])
     fd = (np.asarray(values(jnp.asarray(e))) - np.asarray(values(jnp.asarray(-e)))) / (2 * h)
     np.testing.assert_allclose(jac[:2, 0], fd[:2], rtol=5e-3)
-    independent = jax.jacfwd(_growth_by_jax_eigvals)(0.0)
-    assert jac[2, 0] == pytest.approx(float(independent), rel=1e-4)  # rounding: see above
+    assert jac[2, 0] == pytest.approx(_independent_growth()[1], rel=1e-4)  # rounding: see above
 
 
 def test_equilibrium_eigenvalues_differentiate_in_reverse_mode():
@@ -123,8 +132,9 @@ def test_equilibrium_eigenvalues_differentiate_in_reverse_mode():
         return jnp.max(jnp.real(lin.eigenvalues))
 
     g = jax.jit(jax.grad(growth))(0.0)
-    assert float(growth(0.0)) == pytest.approx(float(_growth_by_jax_eigvals(0.0)), rel=1e-10)
-    assert float(g) == pytest.approx(float(jax.jacfwd(_growth_by_jax_eigvals)(0.0)), rel=1e-4)
+    value, slope = _independent_growth()
+    assert float(growth(0.0)) == pytest.approx(value, rel=1e-10)
+    assert float(g) == pytest.approx(slope, rel=1e-4)
 
 
 def test_bounded_factors_stay_in_range():
