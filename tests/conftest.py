@@ -21,3 +21,28 @@ _RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
 CACHE = Path(tempfile.gettempdir()) / f"rotorjax-test-jax-cache-{_RUN}"
 os.environ["ROTORJAX_CACHE_DIR"] = str(CACHE)
 enable_compilation_cache(CACHE)
+
+
+# Modules that take the longest (measured one by one, single process, in seconds: about
+# 50-85 each). pytest-xdist's --dist loadfile hands a worker the next module when it
+# finishes one, in the order set here (pyproject: --no-loadscope-reorder; xdist's own
+# order, by number of tests, put these few-test modules last, where one worker then
+# ran a long module alone while the other had nothing left). Longest first, the short
+# modules then fill both workers up to the end. Only the order: a module missing
+# from the list runs with the rest.
+LONGEST_FIRST = (
+    "test_window_gradients.py",
+    "test_runup.py",
+    "test_whirl_calibration.py",
+    "test_sweep.py",
+    "test_cli.py",
+    "test_orbit_stability.py",
+    "test_housing_sweep.py",
+    "test_coupled_housing_sweep.py",
+    "test_real_signals.py",
+)
+
+
+def pytest_collection_modifyitems(items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable
