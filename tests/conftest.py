@@ -23,23 +23,25 @@ os.environ["ROTORJAX_CACHE_DIR"] = str(CACHE)
 enable_compilation_cache(CACHE)
 
 
-# Modules that take the longest (measured one by one, single process, in seconds: about
-# 50-85 each). pytest-xdist's --dist loadfile hands a worker the next module when it
-# finishes one, in the order set here (pyproject: --no-loadscope-reorder; xdist's own
-# order, by number of tests, put these few-test modules last, where one worker then
-# ran a long module alone while the other had nothing left). Longest first, the short
-# modules then fill both workers up to the end. Only the order: a module missing
-# from the list runs with the rest.
+# Modules that take the longest (measured one by one, single process, 2026-12: 30-85 s
+# each; most modules take a few seconds). pytest-xdist's --dist loadfile hands a worker
+# the next module when it finishes one, in the order set here (pyproject:
+# --no-loadscope-reorder; xdist's own order, by number of tests, put these few-test
+# modules last, where one worker then ran a long module alone while the other had
+# nothing left). Longest first, the short modules then fill both workers up to the
+# end. Only the order: a module missing from the list runs with the rest.
 LONGEST_FIRST = (
     "test_window_gradients.py",
-    "test_runup.py",
+    "test_sweep_cli.py",
     "test_whirl_calibration.py",
+    "test_runup.py",
     "test_sweep.py",
     "test_cli.py",
-    "test_orbit_stability.py",
     "test_housing_sweep.py",
-    "test_coupled_housing_sweep.py",
     "test_real_signals.py",
+    "test_orbit_stability.py",
+    "test_coupled_housing_sweep.py",
+    "test_stability_map.py",
 )
 
 

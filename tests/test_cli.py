@@ -90,8 +90,9 @@ def test_run_up_command_rejects_bad_config(tmp_path):
 
 def test_run_up_command_decoupled_adds_housing_response_and_resonance_table(tmp_path):
     out = tmp_path / "dec"
+    # 0.2 s as the other run-ups of this module: the same compiled segment solve
     result = runner.invoke(app, ["run-up", "--preset", "passenger-car", "--coupling", "decoupled",
-                                 "--out", str(out), "--t-end", "0.3", "--no-progress"])
+                                 "--out", str(out), "--t-end", "0.2", "--no-progress"])
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     assert summary["coupling"] == "decoupled"
@@ -108,7 +109,7 @@ def test_run_up_command_decoupled_adds_housing_response_and_resonance_table(tmp_
     assert "housing_disp[compressor].x" in summary["order_tracks"]["amplitude_m"]
     result = runner.invoke(app, ["listen", str(out), "--out", str(out / "tone.wav")])
     assert result.exit_code == 0, result.output
-    assert (out / "tone.wav").stat().st_size > 2 * 44100 * 0.25
+    assert (out / "tone.wav").stat().st_size > 2 * 44100 * 0.15  # most of the 0.2 s
 
 
 def test_model_files_cannot_run_coupled_yet(tmp_path):
