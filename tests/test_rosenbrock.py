@@ -414,6 +414,62 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
             _w_solver(jnp.asarray(h * jac), h, gamma, (z, v, rate), np.r_[0:4, 24:40])
 
 
+@pytest.mark.parametrize("kinematic", [True, False])
+@pytest.mark.parametrize("n, z, v, subsystem", [
+    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None),  # explicit inverse
+    (40, np.arange(0, 8), np.arange(8, 16), None),  # LU of the Schur complement
+    (40, np.arange(0, 8), np.arange(8, 16), np.r_[10:14, 24:40]),  # block inverse
+])
+def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v, subsystem,
+                                                                          kinematic):
+    """The solves of _w_solver carry the derivative of a solve, du = W^-1 (dr + dM u)
+    (_solve_of_w), never that of the inverse or the factorisation. It equals JAX's
+    derivative of a dense solve with W = I / gamma - M (M = h_jac on the rows o, h rate E
+    on the rows z, so the rows z of h_jac do not enter; without kinematic rows M = h_jac)
+    with respect to h_jac, h, rate and the right-hand side: forward (one direction, and
+    several under vmap, as jax.jacfwd runs them) and reverse, on every path (explicit
+    inverse, LU, blocks; with and without kinematic rows)."""
+    from rotorjax.dynamics.rosenbrock import _w_solver
+
+    rng = np.random.default_rng(23)
+    gamma = 0.21
+    h_jac = jnp.asarray(rng.standard_normal((n, n)) * 0.05)
+    h, rate, rhs = jnp.asarray(1e-4), jnp.asarray(6.3e3), jnp.asarray(rng.standard_normal(n))
+    rows_z = np.isin(np.arange(n), z) if kinematic else np.zeros(n, dtype=bool)
+
+    def dense(h_jac, h, rate, rhs):
+        m = jnp.where(rows_z[:, None], jnp.zeros((n, n)).at[z, v].set(h * rate), h_jac)
+        return jnp.linalg.solve(jnp.eye(n) / gamma - m, rhs)
+
+    def ours(h_jac, h, rate, rhs):
+        return _w_solver(h_jac, h, gamma, (z, v, rate) if kinematic else None, subsystem)(rhs)
+
+    args = (h_jac, h, rate, rhs)
+    np.testing.assert_allclose(jax.jit(ours)(*args), dense(*args), rtol=1e-10)
+    directions = (jnp.asarray(rng.standard_normal((n, n))), jnp.asarray(2e-5),
+                  jnp.asarray(40.0), jnp.asarray(rng.standard_normal(n)))
+    _, tangent = jax.jit(lambda *a: jax.jvp(ours, a, directions))(*args)
+    _, expected = jax.jvp(dense, args, directions)
+    np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-12)
+
+    def along(d):
+        return jax.jvp(ours, args, (d, *directions[1:]))[1]
+
+    several = jax.jit(jax.vmap(along))(jnp.stack([directions[0], -3.0 * directions[0]]))
+    np.testing.assert_allclose(several[0], tangent, rtol=1e-12)
+    np.testing.assert_allclose(several[1], -3.0 * several[0] + 4.0 * along(0.0 * h_jac),
+                               rtol=1e-8, atol=1e-12)
+    weights = jnp.asarray(rng.standard_normal(n))
+    grads = jax.jit(jax.grad(lambda *a: weights @ ours(*a), argnums=(0, 1, 2, 3)))(*args)
+    want = jax.grad(lambda *a: weights @ dense(*a), argnums=(0, 1, 2, 3))(*args)
+    for got, w in zip(grads, want):
+        np.testing.assert_allclose(got, w, rtol=1e-8, atol=1e-12 * np.abs(w).max())
+    if kinematic:
+        np.testing.assert_array_equal(np.asarray(grads[0])[z], 0.0)
+    else:
+        assert float(grads[2]) == 0.0  # no kinematic rows: the rate does not enter
+
+
 def test_kinematic_inverse_derivatives_are_the_inverse_s_under_jit_vmap():
     """The derivative of _kinematic_inverse (its own rule, two products) equals JAX's
     derivative of a dense inverse of W = I / gamma - M, M = h_jac on the rows o and

@@ -389,10 +389,11 @@ def _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate):
     return _take(_take(ordered, back, axis=0), back, axis=1)
 
 
-def _kinematic_block_solver(h_jac, h, gamma, z_index, v_index, rate, subsystem):
-    """``rhs -> (I / gamma - h J)^-1 rhs`` from the explicit inverse of the Schur complement
-    S of the kinematic rows (:func:`_schur_complement`), formed by blocks with the state
-    indices ``subsystem`` as the block eliminated first (:func:`_block_inverse`).
+def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem):
+    """``(factors, apply)`` with ``apply(factors, rhs) = (I / gamma - h J)^-1 rhs``, from
+    the explicit inverse of the Schur complement S of the kinematic rows
+    (:func:`_schur_complement`), formed by blocks with the state indices ``subsystem`` as
+    the block eliminated first (:func:`_block_inverse`).
 
     The rows o of ``W^-1`` are ``G = [S^-1, C]`` (:func:`_kinematic_inverse`), kept with
     their columns in the state's order, so a solve is one product ``u_o = G rhs`` and one
@@ -403,30 +404,60 @@ def _kinematic_block_solver(h_jac, h, gamma, z_index, v_index, rate, subsystem):
     schur_inverse = _block_inverse(schur, _positions(other, subsystem))
     ordered = jnp.concatenate([schur_inverse, gamma * (schur_inverse @ hj_oz)], axis=1)
     back = np.argsort(np.concatenate([other, z_index]))
-    rows_o = _take(ordered, back, axis=1)
 
-    def solve(rhs):
+    def apply(factors, rhs):
+        rows_o, coupling = factors
         u_o = rows_o @ rhs
         u_z = gamma * _take(rhs, z_index, axis=0) + coupling * _take(u_o, v_in_other, axis=0)
         return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
 
-    return solve
+    return (_take(ordered, back, axis=1), coupling), apply
 
 
-def _kinematic_lu_solver(h_jac, h, gamma, z_index, v_index, rate):
-    """``rhs -> (I / gamma - h J)^-1 rhs`` by an LU of the Schur complement S
-    (:func:`_schur_complement`) and a pair of triangular solves per right-hand side."""
+def _kinematic_lu_factors(h_jac, h, gamma, z_index, v_index, rate):
+    """``(factors, apply)`` as :func:`_kinematic_block_factors`, by an LU of the Schur
+    complement S (:func:`_schur_complement`) and a pair of triangular solves per
+    right-hand side."""
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
-    lu_and_pivots = jsl.lu_factor(schur)
+    back = np.argsort(np.concatenate([other, z_index]))
 
-    def solve(rhs):
-        r_z, r_o = rhs[z_index], rhs[other]
+    def apply(factors, rhs):
+        lu_and_pivots, hj_oz, coupling = factors
+        r_z, r_o = _take(rhs, z_index, axis=0), _take(rhs, other, axis=0)
         u_o = jsl.lu_solve(lu_and_pivots, r_o + gamma * (hj_oz @ r_z))
-        u_z = gamma * r_z + coupling * u_o[v_in_other]
-        return jnp.zeros_like(rhs).at[z_index].set(u_z).at[other].set(u_o)
+        u_z = gamma * r_z + coupling * _take(u_o, v_in_other, axis=0)
+        return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
 
-    return solve
+    return (jsl.lu_factor(schur), hj_oz, coupling), apply
+
+
+def _matrix_product(matrix, rhs):
+    return matrix @ rhs
+
+
+def _lu_solve(lu_and_pivots, rhs):
+    return jsl.lu_solve(lu_and_pivots, rhs)
+
+
+def _w_factors(h_jac, h, gamma, kinematics, subsystem):
+    """``(factors, apply)``: what a solve with ``W = I / gamma - h J`` needs, computed once
+    per step, and the solve ``apply(factors, rhs)`` (:func:`_w_solver`)."""
+    n = h_jac.shape[0]
+    if kinematics is not None:
+        z_index = np.asarray(kinematics[0])
+        size = n - z_index.size
+        if size <= EXPLICIT_INVERSE_MAX_SIZE:
+            return _kinematic_inverse(h_jac, h, gamma, *kinematics), _matrix_product
+        if _fits_blocks(size, subsystem):
+            return _kinematic_block_factors(h_jac, h, gamma, *kinematics, subsystem)
+        return _kinematic_lu_factors(h_jac, h, gamma, *kinematics)
+    w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
+    if n <= EXPLICIT_INVERSE_MAX_SIZE:
+        return _gauss_jordan_inverse(w), _matrix_product
+    if _fits_blocks(n, subsystem):
+        return _block_inverse(w, _positions(np.arange(n), subsystem)), _matrix_product
+    return jsl.lu_factor(w), _lu_solve
 
 
 def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
@@ -438,26 +469,58 @@ def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
     solves is several. Larger systems with a ``subsystem`` (state indices, see
     :class:`LinearisedODETerm`) whose two blocks fit :data:`BLOCK_INVERSE_MAX_SIZE` form
     the inverse by blocks (:func:`_block_inverse`); the others keep the LU factorisation.
+
+    Each solve is differentiated as the solve it is (:func:`_solve_of_w`): one more solve
+    per tangent, never the derivative of the inverse or of the factorisation.
     """
-    n = h_jac.shape[0]
-    if kinematics is not None:
-        z_index = np.asarray(kinematics[0])
-        size = n - z_index.size
-        if size <= EXPLICIT_INVERSE_MAX_SIZE:
-            inverse = _kinematic_inverse(h_jac, h, gamma, *kinematics)
-            return lambda rhs: inverse @ rhs
-        if _fits_blocks(size, subsystem):
-            return _kinematic_block_solver(h_jac, h, gamma, *kinematics, subsystem)
-        return _kinematic_lu_solver(h_jac, h, gamma, *kinematics)
-    w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
-    if n <= EXPLICIT_INVERSE_MAX_SIZE:
-        inverse = _gauss_jordan_inverse(w)
-        return lambda rhs: inverse @ rhs
-    if _fits_blocks(n, subsystem):
-        inverse = _block_inverse(w, _positions(np.arange(n), subsystem))
-        return lambda rhs: inverse @ rhs
-    lu_and_pivots = jsl.lu_factor(w)
-    return lambda rhs: jsl.lu_solve(lu_and_pivots, rhs)
+    factors, apply = _w_factors(h_jac, h, gamma, kinematics, subsystem)
+    if kinematics is None:
+        z_index = v_index = np.zeros(0, dtype=int)
+        rate = jnp.zeros((), h_jac.dtype)
+    else:
+        z_index, v_index, rate = np.asarray(kinematics[0]), np.asarray(kinematics[1]), \
+            kinematics[2]
+    solve = _solve_of_w(apply, z_index, v_index)
+    return lambda rhs: solve(factors, h_jac, h, rate, rhs)
+
+
+def _solve_of_w(apply, z_index, v_index):
+    """``(factors, h_jac, h, rate, rhs) -> u = W^-1 rhs`` (``factors`` those of
+    :func:`_w_factors` for this ``h_jac, h, rate``), with the derivative of a solve.
+
+    ``W = I / gamma - M`` with ``M`` the rows o of ``h_jac`` and, in the kinematic rows z,
+    ``h rate`` at the entries ``(z_j, v_j)``; from ``W u = rhs``,
+
+        du = W^-1 (drhs + dM u),
+
+    one more application of the same factors per tangent: a matrix-vector product where
+    the derivative of an explicit inverse, ``W^-1 dM W^-1``, is two matrix products per
+    step and tangent, and in reverse mode per stage one outer product of the size of the
+    rows o (Hairer & Wanner, Sec. IV.7; the standard derivative of a linear solve, e.g.
+    Giles, "An extended collection of matrix derivative results", 2008). The factors'
+    own tangent is not used (it only enters derivatives of second order, through the
+    factors' computation: ``apply`` is differentiated there as the operations it is)."""
+
+    @jax.custom_jvp
+    def solve(factors, h_jac, h, rate, rhs):
+        return apply(factors, rhs)
+
+    @solve.defjvp
+    def _jvp(primals, tangents):
+        factors, h_jac, h, rate, rhs = primals
+        _, dh_jac, dh, drate, drhs = tangents
+        u = apply(factors, rhs)
+        dm_u = dh_jac @ u
+        if z_index.size:  # the rows z of M are h rate E, whatever h_jac holds there
+            along_v = np.arange(h_jac.shape[-1])
+            along_v[z_index] = v_index
+            kinematic = np.zeros(h_jac.shape[-1], dtype=bool)
+            kinematic[z_index] = True
+            dm_u = jnp.where(kinematic, (rate * dh + h * drate) * _take(u, along_v, axis=0),
+                             dm_u)
+        return u, apply(factors, drhs + dm_u)
+
+    return solve
 
 
 def _fits_blocks(size, subsystem):
