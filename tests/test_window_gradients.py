@@ -3,8 +3,9 @@ diffrax ForwardMode) and reverse mode (jax.grad, RecursiveCheckpointAdjoint) of 
 quantity with respect to film, ring and rotor parameters, against central differences.
 
 One small model (test_runup.small_turbocharger), one short window from rest at a
-constant 300 Hz, all seven parameters in one vector of log scale factors: three
-compiled programs in all (the batched values, the forward and the reverse pass).
+constant 300 Hz, all seven parameters in one vector of log scale factors: two
+compiled programs in all (the forward pass, batched over the base point and the
+central-difference shifts, whose primal outputs are the values; the reverse pass).
 """
 
 import subprocess
@@ -36,7 +37,7 @@ def quantity(log_scale, adjoint="reverse"):
 
 
 CHILD = Path(__file__).parent / "_window_gradients_child.py"
-TIMEOUT_S = 900  # the three programs compile and run in about 1-2 minutes
+TIMEOUT_S = 900  # the two programs compile and run in about a minute
 
 
 @pytest.fixture(scope="module")
