@@ -16,9 +16,12 @@ T_END = "0.02"  # one segment of the passenger-car run-up (0 -> 7 Hz)
 @pytest.mark.slow
 def test_sweep_command_member_with_the_preset_values_equals_the_run_up_command(tmp_path):
     out = tmp_path / "sweep"
+    # --batch-size 1: each member in a batch of its own, the compiled batch of the
+    # decoupled sweep's one run-up below (the same rigid passenger car, one segment);
+    # members batched together are checked against their single run-ups in test_sweep
     result = runner.invoke(app, ["sweep", "--preset", "passenger-car", "--param",
                                  "bearings.inner.clearance=13e-6:14e-6:2", "--t-end", T_END,
-                                 "--out", str(out), "--no-progress"])
+                                 "--batch-size", "1", "--out", str(out), "--no-progress"])
     assert result.exit_code == 0, result.output
     assert "2 members (2 ok)" in result.output
     summary = json.loads((out / "summary.json").read_text())
