@@ -112,7 +112,12 @@ def test_fit_derivatives_match_central_differences():
         return jnp.stack([out["sub2_frequency_hz"][0], out["sub3_onset_growth"],
                           out["until_growth"]])
 
-    jac = np.asarray(jax.jacfwd(values)(jnp.zeros(1)))
+    # forward mode (one parameter: jacfwd's one tangent) and the values for the central
+    # differences from one compiled jvp: its primal outputs are the values themselves
+    # (the Newton solves and eigenvalues as in a plain call; the tangents do not feed
+    # back), one compile instead of a jvp and a plain program (11 s of this test's 66 s)
+    value_and_slope = jax.jit(lambda x: jax.jvp(values, (x,), (jnp.ones(1),)))
+    jac = np.asarray(value_and_slope(jnp.zeros(1))[1])[:, None]
     assert np.all(np.abs(jac) > 0)
     # cycle frequency and Floquet growth rate against central differences; the ring's
     # stiff outer film puts eigenvalues of -2e13 1/s into the Jacobian, so a growth rate
@@ -120,7 +125,8 @@ def test_fit_derivatives_match_central_differences():
     # against JAX's own eigenvalue derivative instead
     h = 1e-3
     e = np.array([h])
-    fd = (np.asarray(values(jnp.asarray(e))) - np.asarray(values(jnp.asarray(-e)))) / (2 * h)
+    fd = (np.asarray(value_and_slope(jnp.asarray(e))[0])
+          - np.asarray(value_and_slope(jnp.asarray(-e))[0])) / (2 * h)
     np.testing.assert_allclose(jac[:2, 0], fd[:2], rtol=5e-3)
     assert jac[2, 0] == pytest.approx(_independent_growth()[1], rel=1e-4)  # rounding: see above
 
