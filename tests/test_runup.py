@@ -101,11 +101,15 @@ def test_implicit_solvers_agree_with_scipy_radau_on_the_same_right_hand_side(set
                                atol=1e-3 * model.bearings[0].inner.clearance)
 
 
+PROFILE = LinearRamp(0.0, 3500.0, 10.0)  # the run-ups below: one compiled segment solve
+
+
 def test_contact_stops_the_run_and_a_resume_of_the_stopped_run_is_refused(tmp_path):
+    # 300 g drops the rotor onto a film within 9 ms, at a few Hz (2.95 Hz on this ramp;
+    # 0.84 Hz on a 100 Hz/s one, the same contact in the turbine bearing's outer film)
     model = small_turbocharger(gravity=300 * GRAVITY)
     path = tmp_path / "contact.h5"
-    result = run_up(model, LinearRamp(0.0, 100.0, 1.0), settings=SETTINGS, progress=False,
-                    t_end=0.1, out=path)
+    result = run_up(model, PROFILE, settings=SETTINGS, progress=False, t_end=0.1, out=path)
     assert result.status == "contact"
     info = result.attr("run_info")
     assert "film contact" in info["message"] and "rotor speed" in info["message"]
@@ -117,13 +121,9 @@ def test_contact_stops_the_run_and_a_resume_of_the_stopped_run_is_refused(tmp_pa
     # A stopped run stays stopped: the resume says why and leaves the file alone.
     n = result.data.sizes["time"]
     with pytest.raises(rj.RunUpError, match="stopped early .*film contact"):
-        run_up(model, LinearRamp(0.0, 100.0, 1.0), settings=SETTINGS, progress=False,
-               t_end=0.1, resume=path)
+        run_up(model, PROFILE, settings=SETTINGS, progress=False, t_end=0.1, resume=path)
     again = rj.RunUpResult.load(path)
     assert again.status == "contact" and again.data.sizes["time"] == n
-
-
-PROFILE = LinearRamp(0.0, 3500.0, 10.0)
 
 
 @pytest.fixture(scope="module")
@@ -317,7 +317,9 @@ def test_small_unbalance_orbit_matches_the_linearised_unbalance_response(settled
     model, result = settled
     speed_hz, unbalance = 60.0, 2e-7
     omega = 2 * np.pi * speed_hz
-    profile = LinearRamp(speed_hz, speed_hz, 1.0)
+    # the settled run's profile: the same compiled solve (the profile's floats are static
+    # in the jit; a constant speed is the same function of time for any duration)
+    profile = LinearRamp(speed_hz, speed_hz, 0.3)
     balanced = build_system(model)
     unbalanced = build_system(small_turbocharger(unbalance=unbalance, wheel_masses=(0.1, 0.03)))
     y_eq = jnp.asarray(result["final_state"].values)
