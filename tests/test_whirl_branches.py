@@ -121,10 +121,12 @@ def test_a_branch_from_a_simulated_whirl_is_the_hopf_branch(branches):
         assert expected, f"{s} Hz is off the Hopf branch"
         # both are the same curve; linear interpolation between the Hopf branch's points
         assert min(abs(float(retraced.frequency_hz[2]) - e) for e in expected) < 2e-3 * s
-    # the fit alone, under jit with the phase index given, equals the eager fit
-    ts = jnp.linspace(0.0, 0.05, 801)
-    window = rj.solve_window(system, rj.ConstantSpeed(speed, duration=0.05), orbit.y[:n]
-                             + orbit.y[n:2 * n], 0.0, 0.05, ts)
+    # the fit alone, under jit with the phase index given, equals the eager fit; on a
+    # window from the orbit found, with branch_from_state's profile, span and samples
+    # above (settle 0.02 s, 1001 samples in 0.05 s): the same compiled solve
+    ts = 0.02 + 0.05 * jnp.arange(1, 1002) / 1001
+    window = rj.solve_window(system, rj.ConstantSpeed(speed, duration=0.07), orbit.y[:n]
+                             + orbit.y[n:2 * n], 0.0, 0.07, ts)
     y, p = cycle_from_samples(system, window.ts, window.states, speed)
     y_jit, _ = eqx.filter_jit(lambda t, x: cycle_from_samples(system, t, x, speed,
                                                               phase_index=p))(window.ts,
