@@ -128,10 +128,17 @@ def config(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def uninterrupted(config, tmp_path_factory):
+    """The reference: the same command, uninterrupted, run in this process (CliRunner;
+    only the signalled runs and their resumes need processes of their own): the same
+    compiled segment solve, which the children then load from the run's cache."""
+    from typer.testing import CliRunner
+
+    from rotorjax.cli import app
+
     out = tmp_path_factory.mktemp("full")
-    child = _run_up(config, out)
-    _, stderr = child.communicate(timeout=300)
-    assert child.returncode == 0, stderr
+    result = CliRunner().invoke(app, ["run-up", "--config", str(config), "--out", str(out),
+                                      "--t-end", T_END, "--no-progress", "--no-pin"])
+    assert result.exit_code == 0, result.output
     # The compiled segment solve is in the persistent cache: later runs load it.
     assert any(CACHE.glob("jit__solve_window-*"))
     return RunUpResult.load(out / "runup.h5")
