@@ -51,3 +51,31 @@ def test_tabulated_speed_rejects_bad_tables():
         TabulatedSpeed([0.0, 1.0], [0.0])
     with pytest.raises(ValueError, match="duration"):
         LinearRamp(duration=0.0)
+
+
+def test_profiles_at_other_speeds_reuse_the_compiled_function():
+    """Profile parameters are traced leaves, also for equinox.filter_jit (which makes
+    Python floats static): a second speed, ramp or duration does not trace again, and a
+    batch of speeds vmaps."""
+    import equinox as eqx
+
+    traces = []
+
+    @eqx.filter_jit
+    def angle_at(profile, t):
+        traces.append(type(profile).__name__)
+        return profile.angle(t)
+
+    # (times as arrays too: filter_jit makes a Python float argument static)
+    assert float(angle_at(ConstantSpeed(100.0), 0.5)) == pytest.approx(2 * np.pi * 50.0)
+    assert float(angle_at(ConstantSpeed(300.0, duration=2.0), 0.5)) == pytest.approx(
+        2 * np.pi * 150.0)
+    assert float(angle_at(LinearRamp(0.0, 3500.0, 10.0), jnp.asarray(10.0))) == pytest.approx(
+        np.pi * 35000.0)
+    assert float(angle_at(LinearRamp(100.0, 200.0, 2.0), jnp.asarray(2.0))) == pytest.approx(
+        2 * np.pi * 300.0)
+    assert traces == ["ConstantSpeed", "LinearRamp"]
+    assert isinstance(LinearRamp().t_end, float) and LinearRamp().t_end == 10.0
+    speeds = jnp.array([100.0, 200.0])
+    angles = jax.vmap(lambda s: ConstantSpeed(s).angle(0.25))(speeds)
+    np.testing.assert_allclose(angles, 2 * np.pi * 0.25 * speeds, rtol=1e-14)

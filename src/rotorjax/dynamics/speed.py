@@ -6,6 +6,11 @@ acceleration ``domega`` [rad/s^2] and the rotation angle ``angle`` [rad]
 ``Omega G`` (gyroscopic), ``dOmega/dt K_acc`` (angular acceleration) and the
 unbalance force ``U (Omega^2 (cos, sin)(phi) + dOmega/dt (sin, -cos)(phi))``
 (derivation of the unbalance force in rotorjax.model.disk).
+
+The parameters of every profile are float64 arrays, leaves that ``jax.jit`` and
+``equinox.filter_jit`` trace: run-ups and windows at another speed, ramp rate or
+duration reuse the compiled solve (with Python floats, ``filter_jit`` compiled the solve
+again for each value), and a profile parameter can be vmapped or differentiated.
 """
 
 import abc
@@ -15,7 +20,14 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from rotorjax.model.validation import as_float, is_concrete
+
 TWO_PI = 2.0 * np.pi
+
+
+def _as_time(value):
+    """A concrete time as a Python float (the run-up driver plans segments with it)."""
+    return float(value) if is_concrete(value) else value
 
 
 class AbstractSpeedProfile(eqx.Module):
@@ -49,13 +61,13 @@ class LinearRamp(AbstractSpeedProfile):
     ``duration`` the speed stays constant at ``speed_hz_end``.
     """
 
-    speed_hz_start: float = 0.0
-    speed_hz_end: float = 3500.0
-    duration: float = 10.0
+    speed_hz_start: Float[Array, ""] = eqx.field(default=0.0, converter=as_float)
+    speed_hz_end: Float[Array, ""] = eqx.field(default=3500.0, converter=as_float)
+    duration: Float[Array, ""] = eqx.field(default=10.0, converter=as_float)
 
     def __check_init__(self):
-        if isinstance(self.duration, (int, float)) and self.duration <= 0:
-            raise ValueError(f"LinearRamp.duration must be positive, got {self.duration}")
+        if is_concrete(self.duration) and not float(self.duration) > 0:
+            raise ValueError(f"LinearRamp.duration must be positive, got {float(self.duration)}")
 
     @property
     def rate_hz_per_s(self):
@@ -76,14 +88,14 @@ class LinearRamp(AbstractSpeedProfile):
 
     @property
     def t_end(self):
-        return self.duration
+        return _as_time(self.duration)
 
 
 class ConstantSpeed(AbstractSpeedProfile):
     """Constant rotor speed ``speed_hz`` for ``duration`` s."""
 
-    speed_hz_value: float
-    duration: float = 1.0
+    speed_hz_value: Float[Array, ""] = eqx.field(converter=as_float)
+    duration: Float[Array, ""] = eqx.field(default=1.0, converter=as_float)
 
     def omega(self, t):
         return TWO_PI * self.speed_hz_value * jnp.ones_like(jnp.asarray(t, dtype=float))
@@ -96,7 +108,7 @@ class ConstantSpeed(AbstractSpeedProfile):
 
     @property
     def t_end(self):
-        return self.duration
+        return _as_time(self.duration)
 
 
 class TabulatedSpeed(AbstractSpeedProfile):
