@@ -3,10 +3,11 @@
 ``python _window_gradients_child.py OUT.npz`` writes the values (the base point and
 central-difference shifts of all seven parameters), forward-mode derivatives
 (``jax.jvp``, batched over the directions; the values are the primal outputs of the
-same batch) and the reverse-mode gradient (``jax.grad``). A fresh process: twice, in a pytest-xdist worker that had run other
-modules first, the batched solve waited forever on XLA:CPU's completion of its own
-execution, with no thread computing. That never happened in a process of its own. The
-test then fails on a timeout instead of hanging the suite.
+same batch) and the reverse-mode gradient (``jax.grad``). A fresh process: twice, in a
+pytest-xdist worker that had run other modules first, the batched solve waited forever
+on XLA:CPU's completion of its own execution, with no thread computing. That never
+happened in a process of its own. The test then fails on a timeout instead of hanging
+the suite.
 """
 
 import sys

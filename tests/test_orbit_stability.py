@@ -132,9 +132,7 @@ def _strobe(system, speed_hz, y0, periods):
     """States at whole periods from y0, by the run-up's own solve (no AD, no shooting)."""
     T = 1.0 / speed_hz
     settings = SolverSettings(rtol=1e-9, atol=1e-11, detect_contact=False)
-    # the speed as an array: a traced leaf (a float is static in the jit), so both
-    # speeds of the test below run one compiled solve
-    profile = ConstantSpeed(jnp.asarray(speed_hz))
+    profile = ConstantSpeed(speed_hz)  # a traced leaf: both speeds below, one compiled solve
     states, y = [], jnp.asarray(y0)
     for k in range(periods):
         y = solve_window(system, profile, y, k * T, (k + 1) * T, jnp.array([(k + 1) * T]),

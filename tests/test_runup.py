@@ -317,9 +317,7 @@ def test_small_unbalance_orbit_matches_the_linearised_unbalance_response(settled
     model, result = settled
     speed_hz, unbalance = 60.0, 2e-7
     omega = 2 * np.pi * speed_hz
-    # the settled run's profile: the same compiled solve (the profile's floats are static
-    # in the jit; a constant speed is the same function of time for any duration)
-    profile = LinearRamp(speed_hz, speed_hz, 0.3)
+    profile = LinearRamp(speed_hz, speed_hz, 0.3)  # constant speed, whatever the duration
     balanced = build_system(model)
     unbalanced = build_system(small_turbocharger(unbalance=unbalance, wheel_masses=(0.1, 0.03)))
     y_eq = jnp.asarray(result["final_state"].values)

@@ -432,14 +432,6 @@ def _kinematic_lu_factors(h_jac, h, gamma, z_index, v_index, rate):
     return (jsl.lu_factor(schur), hj_oz, coupling), apply
 
 
-def _matrix_product(matrix, rhs):
-    return matrix @ rhs
-
-
-def _lu_solve(lu_and_pivots, rhs):
-    return jsl.lu_solve(lu_and_pivots, rhs)
-
-
 def _w_factors(h_jac, h, gamma, kinematics, subsystem):
     """``(factors, apply)``: what a solve with ``W = I / gamma - h J`` needs, computed once
     per step, and the solve ``apply(factors, rhs)`` (:func:`_w_solver`)."""
@@ -448,16 +440,16 @@ def _w_factors(h_jac, h, gamma, kinematics, subsystem):
         z_index = np.asarray(kinematics[0])
         size = n - z_index.size
         if size <= EXPLICIT_INVERSE_MAX_SIZE:
-            return _kinematic_inverse(h_jac, h, gamma, *kinematics), _matrix_product
+            return _kinematic_inverse(h_jac, h, gamma, *kinematics), jnp.matmul
         if _fits_blocks(size, subsystem):
             return _kinematic_block_factors(h_jac, h, gamma, *kinematics, subsystem)
         return _kinematic_lu_factors(h_jac, h, gamma, *kinematics)
     w = jnp.eye(n, dtype=h_jac.dtype) / gamma - h_jac
     if n <= EXPLICIT_INVERSE_MAX_SIZE:
-        return _gauss_jordan_inverse(w), _matrix_product
+        return _gauss_jordan_inverse(w), jnp.matmul
     if _fits_blocks(n, subsystem):
-        return _block_inverse(w, _positions(np.arange(n), subsystem)), _matrix_product
-    return jsl.lu_factor(w), _lu_solve
+        return _block_inverse(w, _positions(np.arange(n), subsystem)), jnp.matmul
+    return jsl.lu_factor(w), jsl.lu_solve
 
 
 def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
@@ -478,8 +470,8 @@ def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
         z_index = v_index = np.zeros(0, dtype=int)
         rate = jnp.zeros((), h_jac.dtype)
     else:
-        z_index, v_index, rate = np.asarray(kinematics[0]), np.asarray(kinematics[1]), \
-            kinematics[2]
+        z_index, v_index, rate = kinematics
+        z_index, v_index = np.asarray(z_index), np.asarray(v_index)
     solve = _solve_of_w(apply, z_index, v_index)
     return lambda rhs: solve(factors, h_jac, h, rate, rhs)
 
