@@ -5,6 +5,8 @@ flat LinearRamp) and one sampling so that the compiled segment solve is reused
 (compilation dominates the cost of these tests).
 """
 
+import os
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -160,6 +162,26 @@ def test_resume_after_interruption_equals_uninterrupted_run(tmp_path, monkeypatc
     resumed = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, resume=tmp_path / "part.h5",
                      progress=False)
     _assert_same_run(resumed, full)
+
+
+def test_pin_steps_on_one_core_after_the_compiling_first_segment(monkeypatch, full_run):
+    # The first segment compiles the solve (XLA compiles with every core it may use);
+    # the others step on one core; the affinity is restored when the run-up returns.
+    model, full = full_run
+    allowed = os.sched_getaffinity(0)
+    seen = []
+    original = runup_module.solve_window
+
+    def recording(*args, **kwargs):
+        seen.append(os.sched_getaffinity(0))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(runup_module, "solve_window", recording)
+    pinned = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, progress=False, pin=True)
+    assert len(seen) == 3 and seen[0] == allowed
+    assert all(len(cores) == 1 and cores <= allowed for cores in seen[1:])
+    assert os.sched_getaffinity(0) == allowed
+    np.testing.assert_array_equal(pinned["final_state"].values, full["final_state"].values)
 
 
 def test_ctrl_c_before_the_first_commit_leaves_an_interrupted_run_that_resume_starts_over(

@@ -2,7 +2,6 @@
 resumable after Ctrl-C, with the housing response for ``--coupling decoupled`` or
 ``coupled`` (rotorjax.dynamics.coupling)."""
 
-import contextlib
 import json
 from pathlib import Path
 from typing import Annotated
@@ -67,11 +66,9 @@ def run_up_command(
         _check_resumable(path)
     lock = output_folder(out)
     progress = progress and not is_quiet()
-    from rotorjax._runtime import one_core
     try:
-        with one_core() if pin else contextlib.nullcontext():
-            _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end,
-                    solver, rtol, atol, resume, progress)
+        _run_up(preset, config, out, path, coupling, speed_max, ramp_rate, t_end,
+                solver, rtol, atol, resume, progress, pin)
         if threshold:
             _add_threshold(out / "summary.json", preset, config, coupling, speed_max)
     finally:
@@ -104,7 +101,7 @@ def _check_resumable(path):
 
 
 def _run_up(preset, config, out, path, coupling: Coupling, speed_max, ramp_rate, t_end,
-            solver, rtol, atol, resume, progress):
+            solver, rtol, atol, resume, progress, pin):
     import time
 
     import equinox as eqx
@@ -133,7 +130,7 @@ def _run_up(preset, config, out, path, coupling: Coupling, speed_max, ramp_rate,
         lambda m: m.housing, model, None, is_leaf=lambda x: x is None)
     with run_errors(resume, _resume_command(path.parent)):
         result = rj.run_up(solved, profile, settings=settings, t_end=t_end, progress=progress,
-                           coupling=coupling.dynamics,
+                           coupling=coupling.dynamics, pin=pin,
                            out=None if resume else path, resume=path if resume else None)
     try:
         summary = summary_and_figures(result, out, coupling, housing, model)

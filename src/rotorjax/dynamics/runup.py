@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
+from rotorjax._runtime import one_core
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import (
     CONTINUABLE,
@@ -154,6 +155,7 @@ def simulate(
     t_end: float | None = None,
     progress: bool = True,
     where: str = "the recorder",
+    pin: bool = False,
 ) -> RunOutcome:
     """Simulate a run-up of ``model`` into ``recorder`` (default: a new MemoryRecorder).
 
@@ -164,6 +166,9 @@ def simulate(
     committed before it kept. ``where`` names the recorder in messages (e.g. its file).
     ``coupling``: a :class:`rotorjax.Coupling` or its name; a decoupled run-up is the
     rigid-shell one (``Coupling.dynamics``), recorded as ``"rigid"``.
+    ``pin``: after the first segment this call solves (the one that compiles the solve,
+    on every core the process may use: XLA compiles in parallel), step on one core
+    (:func:`rotorjax._runtime.one_core`), restored when the call returns.
     """
     profile = LinearRamp() if profile is None else profile
     settings = SolverSettings() if settings is None else settings
@@ -181,6 +186,7 @@ def simulate(
     bar = None
     ctrl_c = contextlib.ExitStack()
     interrupted = ctrl_c.enter_context(_ctrl_c_between_segments())
+    pinned = False
     try:
         if checkpoint is None:  # a new run, or one stopped before its first commit
             y0 = system.initial_state()
@@ -204,6 +210,9 @@ def simulate(
             recorder.append(seg_t, channels, Checkpoint(k, y_end, **stats))
             checkpoint = Checkpoint(k, y_end, **stats)  # committed
             y0 = jnp.asarray(y_end)
+            if pin and not pinned:  # the solve has compiled: step on one core
+                ctrl_c.enter_context(one_core())
+                pinned = True
             bar.update(1)
             bar.set_postfix(t=f"{t_stop:.3f}s", speed=f"{float(profile.speed_hz(t_stop)):.0f}Hz")
             if status != "ok":

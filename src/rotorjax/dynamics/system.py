@@ -433,8 +433,23 @@ def build_system(model, coupling: Coupling | str = Coupling.RIGID) -> RunUpSyste
     ``coupling`` (a :class:`rotorjax.Coupling` or its name): ``"rigid"`` (rigid bearing
     shells; ``"decoupled"`` builds the same ODE) or ``"coupled"`` (the housing modes are
     states and the outer films act between ring and shell).
+
+    Compiled as one program per model structure (float leaves traced, Python floats
+    included): called eagerly, the reduction and the folding were some eighty small
+    programs compiled one by one (passenger-car preset, one core: 9.2-9.4 s against
+    5.2 s for the one program; docs/numerics.md, "How XLA runs on the CPU").
     """
     coupling = Coupling.parse(coupling).dynamics
+    if coupling is Coupling.COUPLED and model.housing is None:
+        raise ValueError("coupling='coupled' needs a model with a housing")
+    floats_traced = jax.tree_util.tree_map(
+        lambda leaf: jnp.asarray(leaf, dtype=float) if isinstance(leaf, float) else leaf, model)
+    return _build_system(floats_traced, coupling)
+
+
+@eqx.filter_jit
+def _build_system(model, coupling: Coupling) -> RunUpSystem:
+    """:func:`build_system`, compiled (``coupling`` static, already parsed and checked)."""
     rotor = model.rotor
     names = tuple(rotor.dof_names)
     interface = [names.index(f"{a}{b.node}") for b in model.bearings for a in ("x", "y")]
@@ -458,8 +473,6 @@ def build_system(model, coupling: Coupling | str = Coupling.RIGID) -> RunUpSyste
     n_h = 0
     if coupling is Coupling.COUPLED:
         housing = model.housing
-        if housing is None:
-            raise ValueError("coupling='coupled' needs a model with a housing")
         n_h = housing.M.shape[0]
         shell_rows = housing.shell_map.reshape(-1, n_h)
         h_scale = _coordinate_scale(shell_rows, ["x"] * shell_rows.shape[0], length_scale)
@@ -482,10 +495,4 @@ def build_system(model, coupling: Coupling | str = Coupling.RIGID) -> RunUpSyste
         shell_map=shell_map,
         housing_probe_map=housing_probe_map,
     )
-    return _folded(system)
-
-
-@eqx.filter_jit
-def _folded(system: RunUpSystem) -> RunUpSystem:
-    """``system.folded()``, compiled (eagerly, its many small derivatives compile one by one)."""
     return system.folded()

@@ -25,6 +25,7 @@ def run_up(
     out: str | Path | None = None,
     resume: str | Path | None = None,
     progress: bool = True,
+    pin: bool = False,
 ) -> RunUpResult:
     """Simulate a run-up of ``model`` under the speed ``profile`` (default 0 -> 3500 Hz in 10 s).
 
@@ -42,6 +43,10 @@ def run_up(
             that stopped early (contact, max steps, ...) is refused: it stays stopped.
         progress: show a progress bar over simulated time and rotor speed, and the stop
             message.
+        pin: step on one CPU core after the first segment (which compiles the solve
+            with every core): on a multi-core machine 2-2.5x faster than letting XLA's
+            threads migrate between cores (docs/numerics.md, "How XLA runs on the CPU");
+            the process's affinity is restored afterwards.
 
     Returns a :class:`RunUpResult`; ``result.status`` is ``"ok"`` for a complete run,
     otherwise the reason it stopped (``"contact"``, ``"max_steps"``,
@@ -58,7 +63,7 @@ def run_up(
     try:
         outcome = simulate(model, profile, recorder=recorder, coupling=coupling,
                            settings=settings, t_end=t_end, progress=progress,
-                           where=str(path) if path is not None else "memory")
+                           where=str(path) if path is not None else "memory", pin=pin)
     except ResultFileError as error:
         if resume is None:  # the file this run writes became unreadable under it
             raise ResultWriteError(f"cannot write {path}: {error}") from error
