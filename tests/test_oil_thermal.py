@@ -230,6 +230,33 @@ def test_isothermal_bank_is_today_s_computation():
     assert str(jax.make_jaxpr(FilmBank.outputs)(bank, Z)) == str(jax.make_jaxpr(_today)(bank, Z))
 
 
+def test_isothermal_slopes_from_four_tangents_equal_the_full_jacobian():
+    # outputs_and_slopes takes tangents along X, Y, Xd, Yd only and derives the spin
+    # columns (the force sees the spins through u, v; the Couette torque exactly); here
+    # against jax.jacfwd of the outputs, with offsets below and inside the contact
+    # saturation and rings slower and faster than the journal.
+    bank = FilmBank.of([INNER, OUTER, INNER, OUTER])
+    Z = np.array(_inputs(4, seed=2))
+    angles = np.array([0.3, 2.0, 4.0, 5.5])
+    Z[:, 0], Z[:, 1] = (np.array([0.2, 0.97, 0.999, 0.6]) * f(angles) for f in (np.cos, np.sin))
+    Z[3, 5] = 1.3 * Z[3, 4]
+    Z = jnp.asarray(Z)
+    value, slopes = jax.jit(lambda z: bank.outputs_and_slopes(z))(Z)
+    np.testing.assert_allclose(value, bank.outputs(Z), rtol=1e-12)
+    full = jax.jacfwd(bank.outputs)(Z)  # (film, output, film, input): films are independent
+    blocks = np.stack([full[j, :, j, :] for j in range(4)])
+    scale = np.abs(blocks).max(axis=(0, 2), keepdims=True)  # per output
+    np.testing.assert_allclose(slopes / scale, blocks / scale, rtol=0, atol=1e-12)
+    assert np.all(np.abs(blocks[:, :, 4:]) > 0)  # every spin column is there to check
+    # the derived columns batch and differentiate as the tangents do
+    batched = jax.vmap(lambda z: bank.outputs_and_slopes(z)[1])(jnp.stack([Z, 0.9 * Z]))
+    np.testing.assert_allclose(batched[0], slopes, rtol=1e-12)
+    along_k = jax.jvp(lambda k: eqx.tree_at(lambda b: b.force_coefficient, bank, k)
+                      .outputs_and_slopes(Z)[1], (bank.force_coefficient,),
+                      (bank.force_coefficient,))[1]
+    np.testing.assert_allclose(along_k[:, :2], slopes[:, :2], rtol=1e-12)  # forces ~ k
+
+
 def test_thermal_bank_scales_k_and_couette_and_its_jacobian_includes_the_heat_balance():
     films = [_thermal(INNER, 4e-7), OUTER, _thermal(INNER, 4e-7), _thermal(OUTER, 1e-6)]
     bank = FilmBank.of(films)

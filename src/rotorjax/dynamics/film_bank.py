@@ -11,7 +11,8 @@ short-bearing force on ``a`` [N] and the friction torques on both members [N m]
 with their formulas and references).
 
 One batched evaluation fuses into a few elementwise kernels, and its Jacobian
-``dG/dZ`` (``(n_films, 4, 6)``) is six forward-mode tangents of that batch: the cheap
+``dG/dZ`` (``(n_films, 4, 6)``) is four forward-mode tangents of that batch (the columns
+of the spins follow from them exactly, :meth:`FilmBank.outputs_and_slopes`): the cheap
 part of the run-up Jacobian.
 
 Oil temperature: when any film has a thermal model (``Film.thermal``), the bank carries
@@ -102,17 +103,29 @@ class FilmBank(eqx.Module):
 
     def outputs(self, Z):
         """``(n_films, 4)`` forces and torques of the ``(n_films, 6)`` kernel inputs ``Z``."""
-        X, Y, Xd, Yd, w_a, w_b = (Z[:, k] for k in range(KERNEL_INPUTS))
-        force = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, self.force_coefficient)
-        torque_a, torque_b = film_torques(X, Y, force.force_x, force.force_y, force.inv_sqrt_q,
-                                          w_a, w_b, self.couette_coefficient, self.clearance)
-        outputs = jnp.stack([force.force_x, force.force_y, torque_a, torque_b], axis=1)
+        outputs, _ = self._isothermal(Z)
         if self.thermal is None:  # static: the isothermal bank does no thermal work
             return outputs
         # Forces and torques are linear in mu (k and the Couette coefficient, and the
         # pressure moment through the force): scaling the outputs is scaling both
         # coefficients, and compiles to much faster code than feeding the factor in.
-        return outputs * self.thermal.viscosity_ratio(w_a, w_b)[:, None]
+        return outputs * self.thermal.viscosity_ratio(Z[:, 4], Z[:, 5])[:, None]
+
+    def _isothermal(self, Z):
+        """The outputs at the films' own viscosity, and the film force they came from."""
+        X, Y, Xd, Yd, w_a, w_b = (Z[:, k] for k in range(KERNEL_INPUTS))
+        force = short_bearing_force(X, Y, Xd, Yd, w_a + w_b, self.force_coefficient)
+        torque_a, torque_b = film_torques(X, Y, force.force_x, force.force_y, force.inv_sqrt_q,
+                                          w_a, w_b, self.couette_coefficient, self.clearance)
+        return jnp.stack([force.force_x, force.force_y, torque_a, torque_b], axis=1), force
+
+    def _outputs_and_spin_terms(self, Z):
+        """The isothermal outputs, and what their slopes along the spins need
+        (:meth:`outputs_and_slopes`): the Couette slope ``C_c / sqrt(q)`` and the offset
+        the force sees, ``(shrink X, shrink Y)``."""
+        outputs, force = self._isothermal(Z)
+        return outputs, (self.couette_coefficient * force.inv_sqrt_q, force.shrink * Z[:, 0],
+                         force.shrink * Z[:, 1])
 
     def temperatures(self, Z):
         """``(n_films,)`` film temperatures [K] of the kernel inputs ``Z`` (thermal banks
@@ -126,12 +139,39 @@ class FilmBank(eqx.Module):
         """``(outputs, dG/dZ)``: the outputs and their ``(n_films, 4, 6)`` Jacobian.
 
         Films are independent, so tangent ``k`` (input ``k`` of every film at once) gives
-        column ``k`` of every film's Jacobian: six tangents for the whole bank.
-        """
-        def along(direction):
-            tangent = jnp.broadcast_to(direction, Z.shape)
-            return jax.jvp(self.outputs, (Z,), (tangent,))
+        column ``k`` of every film's Jacobian. Isothermal films need four tangents, along
+        the offsets and their rates; the columns of the two spins follow exactly:
 
-        tangents = jnp.eye(KERNEL_INPUTS, dtype=Z.dtype)
-        value, slopes = jax.vmap(along, out_axes=(None, 0))(tangents)
+        - the force depends on ``Xd, Yd`` and the spins only through ``u = w X_s - 2 Yd``
+          and ``v = w Y_s + 2 Xd`` (:func:`rotorjax.model.films.short_bearing_force`,
+          ``w = w_a + w_b``, ``(X_s, Y_s)`` the offset after the contact saturation;
+          its squeeze term ``X_s Xd + Y_s Yd = (X_s v - Y_s u) / 2``), so
+          ``dF/dw = (Y_s / 2) dF/dXd - (X_s / 2) dF/dYd``; the pressure moment of the
+          torques is linear in the force at a given offset and follows the same rule;
+        - the Couette torque ``C_c (w_b - w_a) / sqrt(q)`` adds ``-+ C_c / sqrt(q)`` to
+          ``dT_a/dw_a``, ``dT_a/dw_b`` and ``+- C_c / sqrt(q)`` to those of ``T_b``
+          (:func:`rotorjax.model.films.film_torques`).
+
+        A thermal bank (viscosity a function of the spin difference) takes six tangents.
+        tests/test_films.py checks both against ``jax.jacfwd`` of :meth:`outputs`.
+        """
+        if self.thermal is not None:
+            return self._slopes_by_tangents(self.outputs, Z, KERNEL_INPUTS)
+        (value, (couette_slope, x_s, y_s)), slopes = self._slopes_by_tangents(
+            self._outputs_and_spin_terms, Z, 4)
+        along_spin_sum = 0.5 * (y_s[:, None] * slopes[:, :, 2] - x_s[:, None] * slopes[:, :, 3])
+        couette = couette_slope[:, None] * jnp.array([0.0, 0.0, -1.0, 1.0], dtype=Z.dtype)
+        spins = jnp.stack([along_spin_sum + couette, along_spin_sum - couette], axis=-1)
+        return value, jnp.concatenate([slopes, spins], axis=-1)
+
+    @staticmethod
+    def _slopes_by_tangents(function, Z, count):
+        """``(function(Z), slopes)``: tangents of ``function``'s first output along the
+        first ``count`` kernel inputs of every film at once, ``(n_films, 4, count)``."""
+        def along(direction):
+            primal, tangent = jax.jvp(function, (Z,), (jnp.broadcast_to(direction, Z.shape),))
+            return primal, tangent[0] if isinstance(tangent, tuple) else tangent
+
+        directions = jnp.eye(KERNEL_INPUTS, dtype=Z.dtype)[:count]
+        value, slopes = jax.vmap(along, out_axes=(None, 0))(directions)
         return value, jnp.moveaxis(slopes, 0, -1)

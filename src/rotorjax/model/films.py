@@ -150,6 +150,9 @@ class ShortBearingForce(NamedTuple):
     """Force on the inner member along y."""
     inv_sqrt_q: Array
     """1 / sqrt(1 - eps^2) at the (saturated) offset used; reuse it for the torques."""
+    shrink: Array
+    """The contact saturation's factor on the offset (1 below it): the force sees the
+    offset ``(shrink X, shrink Y)``."""
 
 
 def short_bearing_force(X, Y, Xd, Yd, w, k, *, xp=jnp) -> ShortBearingForce:
@@ -199,7 +202,7 @@ def short_bearing_force(X, Y, Xd, Yd, w, k, *, xp=jnp) -> ShortBearingForce:
     scale = -k * inv_q
     force_x = scale * (X * radial + v * G + 2.0 * u * S)
     force_y = scale * (Y * radial - u * G + 2.0 * v * S)
-    return ShortBearingForce(force_x, force_y, inv_sqrt_q)
+    return ShortBearingForce(force_x, force_y, inv_sqrt_q, shrink)
 
 
 def film_torques(X, Y, force_x, force_y, inv_sqrt_q, w_a, w_b, couette_coefficient, clearance):
