@@ -41,6 +41,9 @@ def parse_args(argv=None):
     p.add_argument("--devices", type=int, default=1)
     p.add_argument("--gpu", action="store_true", help="rotorjax batches on the GPU")
     p.add_argument("--no-lsoda", action="store_true", help="skip the SciPy loop")
+    p.add_argument("--lsoda-repeat", type=int, default=3,
+                   help="LSODA loops per batch size (median wall; its time per member "
+                        "varied 67-130 ms between single loops)")
     p.add_argument("--state-cache", default=None, help=".npz keeping the start state")
     p.add_argument("--json", default=None)
     p.add_argument("--runups", type=float, default=None, metavar="T",
@@ -128,9 +131,14 @@ def main(argv=None):
                "rotorjax_per_member_ms": 1e3 * wall / size,
                "steps_max": int(np.max(steps)), "steps_mean": float(np.mean(steps[:size]))}
         if not args.no_lsoda:
-            row.update(_lsoda_loop(model, member_model, scales, profile, y0, t0, t1,
-                                   np.asarray(ts), settings, args.devices, NumpyConstants,
-                                   numba_rhs, build_system, log))
+            loops = [_lsoda_loop(model, member_model, scales, profile, y0, t0, t1,
+                                 np.asarray(ts), settings, args.devices, NumpyConstants,
+                                 numba_rhs, build_system, log)
+                     for _ in range(max(1, args.lsoda_repeat))]
+            walls_lsoda = [loop["lsoda_wall_s"] for loop in loops]
+            median = loops[int(np.argsort(walls_lsoda)[len(loops) // 2])]
+            row.update(median)
+            row["lsoda_wall_s_all"] = walls_lsoda
             row["lsoda_over_rotorjax"] = row["lsoda_wall_s"] / wall
             deviation = np.abs(np.asarray(y_end)[:size] - row.pop("lsoda_y_end"))
             row["max_state_deviation"] = float(deviation.max())
