@@ -214,6 +214,27 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(model, swept, tmp_pa
                                   resumed.stability["sub1"].values)
 
 
+def test_pin_steps_the_batch_on_one_core_after_its_compiling_first_segment(model, swept,
+                                                                         monkeypatch):
+    allowed = os.sched_getaffinity(0)
+    seen = []
+    real = sweep_module._batched_segment
+
+    def recording(*args, **kwargs):
+        seen.append(os.sched_getaffinity(0))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_module, "_batched_segment", recording)
+    pinned = rj.sweep(model, POINTS, PROFILE, t_end=T_END, grid=False, settings=SETTINGS,
+                      progress=False, pin=True)
+    assert len(seen) == 3 and seen[0] == allowed
+    assert all(len(cores) == 1 and cores <= allowed for cores in seen[1:])
+    assert os.sched_getaffinity(0) == allowed
+    assert pinned.status == swept.status
+    for i in range(3):
+        _assert_same_run(pinned.member(i), swept.member(i))
+
+
 # --- on a Dask cluster ------------------------------------------------------------------
 
 

@@ -171,6 +171,9 @@ def sweep_command(
         False
     ),
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
+    pin: Annotated[bool, typer.Option(
+        help="in this process, step on one CPU core after each batch's first segment "
+             "(which compiles with every core; not with --workers or --scheduler)")] = True,
 ) -> None:
     """Run-ups over a parameter grid: members/*.h5 (decoupled: runups/*.h5, shared by
     the members that differ only in the housing), summary.json (decoupled: with each
@@ -226,7 +229,7 @@ def sweep_command(
             result = rj.sweep(model, parameters, profile, t_end=t_end, grid=grid,
                               settings=settings, coupling=coupling, housing=design, out=out,
                               resume=resume, progress=progress, batch_size=batch_size,
-                              client=client)
+                              client=client, pin=pin)
         plot_sweep(result, out)
     finally:
         if client is not None:

@@ -18,6 +18,7 @@ member's segment is committed as a single run-up's is, so a killed sweep continu
 from every member's last committed segment (members ahead of the others wait).
 """
 
+import contextlib
 import time
 
 import equinox as eqx
@@ -26,6 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
+from rotorjax._runtime import one_core
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import CONTINUABLE, STOPPED, Checkpoint, MemoryRecorder
 from rotorjax.dynamics.runup import (
@@ -234,6 +236,7 @@ def simulate_sweep(
     devices=None,
     housings=None,
     parameters=None,
+    pin: bool = False,
 ) -> list[RunOutcome]:
     """Run-ups of ``model`` with ``values[i]`` at ``paths`` for every member ``i``.
 
@@ -253,6 +256,10 @@ def simulate_sweep(
             ``i`` runs with in place of the model's.
         parameters: a dict per member for its result file's record (default: its values
             at ``paths``; e.g. with the housing values that made its housing).
+        pin: on one device, step on one CPU core after the first segment (which compiles
+            the batched solve with every core), as :func:`rotorjax.dynamics.runup.simulate`;
+            the affinity is restored when the call returns. Ignored for several devices
+            (each needs its core).
 
     Returns one :class:`rotorjax.dynamics.runup.RunOutcome` per member. Ctrl-C records
     ``interrupted`` for every unfinished member and raises
@@ -313,6 +320,7 @@ def simulate_sweep(
         return {"status": m.status, "message": m.message,
                 "wall_time_s": time.perf_counter() - wall_start, **m.stats}
 
+    pinned, is_pinned = contextlib.ExitStack(), False
     try:
         for k in range(start_segment + 1, n_segments):
             active = [i for i, m in enumerate(members) if not m.done and m.segment == k - 1]
@@ -343,6 +351,9 @@ def simulate_sweep(
                     m.message = _stop_message(status, system_i, profile, sol_i,
                                               m.meta.bearings, t_stop)
                     m.recorder.finish(status, info(m))
+            if pin and len(devices) == 1 and not is_pinned:  # compiled: step on one core
+                pinned.enter_context(one_core())
+                is_pinned = True
             bar.update(1)
             bar.set_postfix(running=sum(not m.done for m in members),
                             speed=f"{float(profile.speed_hz(t1)):.0f}Hz")
@@ -357,6 +368,8 @@ def simulate_sweep(
         t = (min((m.segment for m in running), default=n_segments - 1) + 1) * segment
         raise RunUpInterrupted(f"sweep interrupted at t = {t:.6f} s (every member's "
                                "committed segments kept)", t) from None
+    finally:
+        pinned.close()
     bar.close()
     for m in members:
         if not m.done:

@@ -224,7 +224,7 @@ def _member_recorder(path: Path) -> HDF5Recorder:
 
 
 def run_batch(model, paths, values, indices, profile, t_end, settings, coupling, out,
-              progress=False, batch_size=None, compile_cache=None, housing=None):
+              progress=False, batch_size=None, compile_cache=None, housing=None, pin=False):
     """Run members ``indices`` (rows of ``values``) as one vmapped batch and summarise
     them: ``[(index, summary entry, regimes, result or None), ...]``.
 
@@ -281,7 +281,8 @@ def run_batch(model, paths, values, indices, profile, t_end, settings, coupling,
                                   progress=progress, batch_size=batch_size, where=where,
                                   housings=None if coupled is None else
                                   [c[1] for c in coupled_housings],
-                                  parameters=[dict(zip(paths, row.tolist())) for row in rows])
+                                  parameters=[dict(zip(paths, row.tolist())) for row in rows],
+                                  pin=pin)
     finally:
         for recorder in recorders:
             if out is not None:
@@ -372,6 +373,7 @@ def sweep(
     progress: bool = True,
     batch_size: int | None = None,
     client=None,
+    pin: bool = False,
 ) -> "SweepResult":
     """Run-ups of ``model`` for every parameter set of ``parameters``.
 
@@ -401,6 +403,13 @@ def sweep(
             all in one).
         client: a ``dask.distributed.Client``: each batch is one task on its cluster
             (needs ``out``, a folder every worker can write).
+        pin: in this process on one device, step on one CPU core after each batch's first
+            segment (as ``rotorjax.run_up(..., pin=True)``). XLA's threads migrating
+            between cores cost about as much per loop iteration as a single run-up's
+            step (one run-up: 7.2-7.4 s pinned against 12.3-17.4 s, the preset's first
+            2 s), so small batches gain most; a batch of 8 members took the same either
+            way. ``rotorjax sweep`` pins unless ``--no-pin`` or on Dask workers
+            (``client``: not pinned).
 
     Returns a :class:`SweepResult`. A member that stops early (contact, ...) keeps its
     status and data; the others go on.
@@ -469,7 +478,7 @@ def sweep(
         for batch in batches:
             done += run_batch(runup_model, *args, batch, profile, t_end, settings,
                               runup_coupling, out, progress=progress, batch_size=size,
-                              housing=housing_of(batch))
+                              housing=housing_of(batch), pin=pin)
     else:
         done = _run_on_cluster(client, _as_numpy(runup_model), args, batches,
                                _as_numpy(profile), t_end, settings, runup_coupling, out, size,
