@@ -56,6 +56,22 @@ def interrupt_at_second_segment(monkeypatch, module=runup_module, name="solve_wi
     return original
 
 
+def record_affinity(monkeypatch, module=runup_module, name="solve_window"):
+    """Wrap a segment solve (by default the run-up driver's) so that each call appends
+    the CPU cores the process may use to the returned list."""
+    import os
+
+    seen = []
+    original = getattr(module, name)
+
+    def recording(*args, **kwargs):
+        seen.append(os.sched_getaffinity(0))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, recording)
+    return seen
+
+
 N_EL = 12
 
 

@@ -16,6 +16,7 @@ from shared_models import (  # noqa: F401 (re-exported for older imports)
     GRAVITY,
     SETTINGS,
     interrupt_at_second_segment,
+    record_affinity,
     small_turbocharger,
 )
 
@@ -169,14 +170,7 @@ def test_pin_steps_on_one_core_after_the_compiling_first_segment(monkeypatch, fu
     # the others step on one core; the affinity is restored when the run-up returns.
     model, full = full_run
     allowed = os.sched_getaffinity(0)
-    seen = []
-    original = runup_module.solve_window
-
-    def recording(*args, **kwargs):
-        seen.append(os.sched_getaffinity(0))
-        return original(*args, **kwargs)
-
-    monkeypatch.setattr(runup_module, "solve_window", recording)
+    seen = record_affinity(monkeypatch)
     pinned = run_up(model, PROFILE, settings=SETTINGS, t_end=0.06, progress=False, pin=True)
     assert len(seen) == 3 and seen[0] == allowed
     assert all(len(cores) == 1 and cores <= allowed for cores in seen[1:])

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from shared_models import interrupt_at_second_segment
+from shared_models import interrupt_at_second_segment, record_affinity
 
 import rotorjax as rj
 from rotorjax.dynamics import sweep as sweep_module
@@ -217,14 +217,7 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_result(model, swept, tmp_pa
 def test_pin_steps_the_batch_on_one_core_after_its_compiling_first_segment(model, swept,
                                                                          monkeypatch):
     allowed = os.sched_getaffinity(0)
-    seen = []
-    real = sweep_module._batched_segment
-
-    def recording(*args, **kwargs):
-        seen.append(os.sched_getaffinity(0))
-        return real(*args, **kwargs)
-
-    monkeypatch.setattr(sweep_module, "_batched_segment", recording)
+    seen = record_affinity(monkeypatch, sweep_module, "_batched_segment")
     pinned = rj.sweep(model, POINTS, PROFILE, t_end=T_END, grid=False, settings=SETTINGS,
                       progress=False, pin=True)
     assert len(seen) == 3 and seen[0] == allowed
