@@ -25,7 +25,6 @@ from fractions import Fraction
 
 import equinox as eqx
 import numpy as np
-import scipy.signal
 
 from rotorjax.analysis.waterfall import as_dataset, sample_step
 
@@ -115,6 +114,8 @@ def render_audio(
     ``data``: the run-up Dataset / ``RunUpResult`` (for rotor probes); ``rate``: 44100
     or 48000; ``quantity``: ``"acceleration"``, ``"velocity"`` or ``"displacement"``.
     """
+    import scipy.signal  # here: its import costs 0.65 s of every process's start
+
     if rate not in AUDIO_RATES:
         raise ValueError(f"rate: {rate}, choose from {', '.join(map(str, AUDIO_RATES))}")
     if quantity not in QUANTITIES:

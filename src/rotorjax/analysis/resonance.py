@@ -23,7 +23,6 @@ there.
 
 import equinox as eqx
 import numpy as np
-import scipy.signal
 from jaxtyping import Array, Float
 
 from rotorjax.analysis.regimes import REGIMES
@@ -139,6 +138,8 @@ def shell_waterfall(response, bearing="compressor", axis="x", window_s=None):
 def _line_resonances(result, window_speed, tracks, modes_hz, floor, min_prominence,
                      mode_tolerance):
     """``(window, order, frequency_hz, amplitude)`` of the resonances along each line."""
+    import scipy.signal  # here: its import costs 0.65 s of every process's start
+
     found = []
     for name in ("1x", *tracks):
         line = window_speed if name == "1x" else _track_at(tracks[name], window_speed)
@@ -182,6 +183,8 @@ def find_housing_resonances(
     and above this fraction of the largest dominant-line amplitude.
     Needs the rotor speed in the response. Plain numpy (concrete values).
     """
+    import scipy.signal  # here: its import costs 0.65 s of every process's start
+
     if response.speed_hz is None:
         raise ValueError("find_housing_resonances: the response has no speed_hz")
     if hasattr(housing_frequencies_hz, "frequencies_hz"):

@@ -33,7 +33,6 @@ import jax
 import jax.numpy as jnp
 import jax.scipy.signal
 import numpy as np
-import scipy.signal
 from jaxtyping import Array, Complex, Float
 
 DEFAULT_OVERLAP = 0.75
@@ -83,6 +82,8 @@ def window_centres(n_samples: int, dt: float, window_s: float, overlap: float) -
 def hann(n: int) -> np.ndarray:
     """Periodic ("DFT-even") Hann window of ``n`` samples (Harris 1978, Sec. V):
     ``scipy.signal.get_window("hann", n)``, ``0.5 - 0.5 cos(2 pi k / n)``."""
+    import scipy.signal  # here: its import costs 0.65 s of every process's start
+
     return scipy.signal.get_window("hann", n)
 
 
