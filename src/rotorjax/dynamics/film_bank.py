@@ -153,10 +153,12 @@ class FilmBank(eqx.Module):
           (:func:`rotorjax.model.films.film_torques`).
 
         A thermal bank (viscosity a function of the spin difference) takes six tangents.
-        tests/test_films.py checks both against ``jax.jacfwd`` of :meth:`outputs`.
+        tests/test_oil_thermal.py checks both against ``jax.jacfwd`` of :meth:`outputs`.
         """
         if self.thermal is not None:
-            return self._slopes_by_tangents(self.outputs, Z, KERNEL_INPUTS)
+            (value, _), slopes = self._slopes_by_tangents(lambda z: (self.outputs(z), ()), Z,
+                                                          KERNEL_INPUTS)
+            return value, slopes
         (value, (couette_slope, x_s, y_s)), slopes = self._slopes_by_tangents(
             self._outputs_and_spin_terms, Z, 4)
         along_spin_sum = 0.5 * (y_s[:, None] * slopes[:, :, 2] - x_s[:, None] * slopes[:, :, 3])
@@ -166,11 +168,13 @@ class FilmBank(eqx.Module):
 
     @staticmethod
     def _slopes_by_tangents(function, Z, count):
-        """``(function(Z), slopes)``: tangents of ``function``'s first output along the
-        first ``count`` kernel inputs of every film at once, ``(n_films, 4, count)``."""
+        """``(function(Z), slopes)`` for ``function(Z) = (outputs, aux)``: the tangents of
+        ``outputs`` along the first ``count`` kernel inputs of every film at once,
+        ``(n_films, 4, count)``."""
         def along(direction):
-            primal, tangent = jax.jvp(function, (Z,), (jnp.broadcast_to(direction, Z.shape),))
-            return primal, tangent[0] if isinstance(tangent, tuple) else tangent
+            primal, (tangent, _) = jax.jvp(function, (Z,),
+                                           (jnp.broadcast_to(direction, Z.shape),))
+            return primal, tangent
 
         directions = jnp.eye(KERNEL_INPUTS, dtype=Z.dtype)[:count]
         value, slopes = jax.vmap(along, out_axes=(None, 0))(directions)
