@@ -19,6 +19,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 import rotorjax  # noqa: F401
+from rotorjax.dynamics import rosenbrock
 from rotorjax.dynamics.root_finder import ConvergingChord
 from rotorjax.dynamics.rosenbrock import (
     RODAS4_TABLEAU,
@@ -376,21 +377,66 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
 
 
-@pytest.mark.parametrize("n, z, v, subsystem", [
-    (9, np.array([0, 1, 5]), np.array([2, 3, 7]), None),  # explicit inverse (small)
-    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None),  # velocities out of order
-    (40, np.arange(0, 8), np.arange(8, 16), None),  # LU of the Schur complement (32 > 24)
-    # block inverse of the Schur complement (32 = 20 + 12 rows), and of the whole W (40
-    # = 20 + 20 rows) without kinematic rows; the block interleaves with the others
-    (40, np.arange(0, 8), np.arange(8, 16), np.r_[10:14, 24:40]),
+# _w_solver's paths by size (rotorjax.dynamics.rosenbrock): up to
+# EXPLICIT_INVERSE_MAX_SIZE unknowns after the kinematic elimination an explicit inverse,
+# larger ones by blocks where a subsystem's two blocks fit BLOCK_INVERSE_MAX_SIZE, else
+# an LU. The code reads both thresholds when it builds a solver, so the cases of the
+# large paths lower them and take those paths at 16 x 16 (the 40 x 40 systems they had
+# compiled unrolled eliminations of 20 columns for 8-20 s a case); _path_taken checks
+# that each case takes the path it names.
+DEFAULT = {}
+LARGE_AT_16 = {"EXPLICIT_INVERSE_MAX_SIZE": 12, "BLOCK_INVERSE_MAX_SIZE": 9}
+_SPIED = {"_kinematic_inverse": "explicit", "_gauss_jordan_inverse": "explicit",
+          "_kinematic_block_factors": "blocks", "_block_inverse": "blocks",
+          "_kinematic_lu_factors": "lu"}
+
+
+def _set_limits(monkeypatch, limits):
+    for name, value in limits.items():
+        monkeypatch.setattr(rosenbrock, name, value)
+
+
+def _spy(original, path, calls):
+    def spy(*args, **kwargs):
+        calls.append(path)
+        return original(*args, **kwargs)
+    return spy
+
+
+def _path_taken(monkeypatch, n, kinematics, subsystem):
+    """The path of _w_factors for an n x n system, "explicit", "blocks" or "lu": the first
+    of its solvers that it calls, traced (jax.eval_shape, nothing runs) with spies; none
+    of them is the LU of the whole W (jax.scipy.linalg.lu_factor)."""
+    calls = []
+    with monkeypatch.context() as spies:
+        for name, path in _SPIED.items():
+            spies.setattr(rosenbrock, name, _spy(getattr(rosenbrock, name), path, calls))
+        jax.eval_shape(lambda a: rosenbrock._w_factors(a, 1e-5, 0.21, kinematics, subsystem)[0],
+                       jnp.zeros((n, n)))
+    return calls[0] if calls else "lu"
+
+
+@pytest.mark.parametrize("n, z, v, subsystem, limits, paths", [
+    # explicit inverse (small), with and without kinematic rows
+    (9, np.array([0, 1, 5]), np.array([2, 3, 7]), None, DEFAULT, ("explicit", "explicit")),
+    # velocities out of order
+    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None, DEFAULT, ("explicit", "explicit")),
+    # LU of the Schur complement (13 > 12) and of the whole W (16 > 12)
+    (16, np.arange(0, 3), np.arange(3, 6), None, LARGE_AT_16, ("lu", "lu")),
+    # block inverse of the Schur complement (13 = 7 + 6 rows), and of the whole W (16
+    # = 7 + 9 rows) without kinematic rows; the block interleaves with the others
+    (16, np.arange(0, 3), np.arange(3, 6), np.r_[7:9, 11:16], LARGE_AT_16,
+     ("blocks", "blocks")),
 ])
-def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
+def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem, limits, paths,
+                                                        monkeypatch):
     """_w_solver (explicit inverse of the Schur complement of the position rows for small
     systems, by blocks where a subsystem is given, its LU for large ones, and all of them
     without kinematic rows) equals a dense solve of (I / gamma - h J) u = r for a
     Jacobian whose rows z are rate * e_v; so does the explicit _kinematic_inverse."""
     from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_solver
 
+    _set_limits(monkeypatch, limits)
     rng = np.random.default_rng(5)
     rate, h, gamma = 6.3e3, 1e-5, 0.21
     jac = rng.standard_normal((n, n)) * 1e4
@@ -399,11 +445,12 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
     rhs = rng.standard_normal(n)
     w = np.eye(n) / gamma - h * jac
     expected = np.linalg.solve(w, rhs)
-    for kinematics in ((z, v, rate), None):
+    for kinematics, path in zip(((z, v, rate), None), paths, strict=True):
+        assert _path_taken(monkeypatch, n, kinematics, subsystem) == path
         solve = jax.jit(_w_solver(jnp.asarray(h * jac), h, gamma, kinematics, subsystem))
         np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-9,
                                    atol=1e-12 * np.abs(expected).max())
-    if n - z.size <= 24:
+    if n - z.size <= rosenbrock.EXPLICIT_INVERSE_MAX_SIZE:
         inverse = _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, v, rate)
         np.testing.assert_allclose(inverse, np.linalg.inv(w), rtol=1e-9,
                                    atol=1e-12 * np.abs(np.linalg.inv(w)).max())
@@ -411,17 +458,20 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem):
         _w_solver(jnp.asarray(h * jac), h, gamma, (z, z, rate))
     if subsystem is not None:
         with pytest.raises(ValueError, match="not kinematic"):
-            _w_solver(jnp.asarray(h * jac), h, gamma, (z, v, rate), np.r_[0:4, 24:40])
+            _w_solver(jnp.asarray(h * jac), h, gamma, (z, v, rate), np.r_[0:2, 11:16])
 
 
 @pytest.mark.parametrize("kinematic", [True, False])
-@pytest.mark.parametrize("n, z, v, subsystem", [
-    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None),  # explicit inverse
-    (40, np.arange(0, 8), np.arange(8, 16), None),  # LU of the Schur complement
-    (40, np.arange(0, 8), np.arange(8, 16), np.r_[10:14, 24:40]),  # block inverse
+@pytest.mark.parametrize("n, z, v, subsystem, limits, paths", [
+    (9, np.array([0, 1, 5]), np.array([7, 3, 2]), None, DEFAULT, ("explicit", "explicit")),
+    (16, np.arange(0, 3), np.arange(3, 6), None, LARGE_AT_16, ("lu", "lu")),  # LU
+    (16, np.arange(0, 3), np.arange(3, 6), np.r_[7:9, 11:16], LARGE_AT_16,
+     ("blocks", "blocks")),  # block inverse
 ])
 def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v, subsystem,
-                                                                          kinematic):
+                                                                          limits, paths,
+                                                                          kinematic,
+                                                                          monkeypatch):
     """The solves of _w_solver carry the derivative of a solve, du = W^-1 (dr + dM u)
     (_solve_of_w), never that of the inverse or the factorisation. It equals JAX's
     derivative of a dense solve with W = I / gamma - M (M = h_jac on the rows o, h rate E
@@ -431,11 +481,14 @@ def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v
     inverse, LU, blocks; with and without kinematic rows)."""
     from rotorjax.dynamics.rosenbrock import _w_solver
 
+    _set_limits(monkeypatch, limits)
     rng = np.random.default_rng(23)
     gamma = 0.21
     h_jac = jnp.asarray(rng.standard_normal((n, n)) * 0.05)
     h, rate, rhs = jnp.asarray(1e-4), jnp.asarray(6.3e3), jnp.asarray(rng.standard_normal(n))
     rows_z = np.isin(np.arange(n), z) if kinematic else np.zeros(n, dtype=bool)
+    path = paths[0] if kinematic else paths[1]
+    assert _path_taken(monkeypatch, n, (z, v, 6.3e3) if kinematic else None, subsystem) == path
 
     def dense(h_jac, h, rate, rhs):
         m = jnp.where(rows_z[:, None], jnp.zeros((n, n)).at[z, v].set(h * rate), h_jac)
@@ -448,7 +501,8 @@ def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v
     np.testing.assert_allclose(jax.jit(ours)(*args), dense(*args), rtol=1e-10)
     directions = (jnp.asarray(rng.standard_normal((n, n))), jnp.asarray(2e-5),
                   jnp.asarray(40.0), jnp.asarray(rng.standard_normal(n)))
-    _, tangent = jax.jit(lambda *a: jax.jvp(ours, a, directions))(*args)
+    forward = jax.jit(lambda a, d: jax.jvp(ours, a, d))  # one program for both tangents
+    _, tangent = forward(args, directions)
     _, expected = jax.jvp(dense, args, directions)
     np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-12)
 
@@ -457,7 +511,8 @@ def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v
 
     several = jax.jit(jax.vmap(along))(jnp.stack([directions[0], -3.0 * directions[0]]))
     np.testing.assert_allclose(several[0], tangent, rtol=1e-12)
-    np.testing.assert_allclose(several[1], -3.0 * several[0] + 4.0 * along(0.0 * h_jac),
+    without_h_jac = forward(args, (0.0 * h_jac, *directions[1:]))[1]  # outside the batch
+    np.testing.assert_allclose(several[1], -3.0 * several[0] + 4.0 * without_h_jac,
                                rtol=1e-8, atol=1e-12)
     weights = jnp.asarray(rng.standard_normal(n))
     grads = jax.jit(jax.grad(lambda *a: weights @ ours(*a), argnums=(0, 1, 2, 3)))(*args)

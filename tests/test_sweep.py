@@ -248,8 +248,10 @@ def _kill_the_worker_of(client, batch, member_file, killed, timeout=240.0):
 @pytest.mark.slow
 def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp_path):
     """2 single-threaded worker processes, 2 batches of 3 members (the compiled solve of
-    this module's sweep: the workers find it in the compile cache). The worker of batch 1
-    is killed while it runs; Dask runs the batch again, the other worker is untouched."""
+    this module's sweep, and its t_end, so that the members' summaries are the programs
+    the sweep compiled too: the workers find them all in the compile cache, none compiles
+    anything). The worker of batch 1 is killed while it runs; Dask runs the batch again,
+    the other worker is untouched."""
     import distributed  # a dependency of rotorjax: never skipped
     rows = [(3e-5, 50e-6), (3e-5, 56e-6), (2e-5, 50e-6)] * 2  # batch 1 repeats batch 0
     points = {PATHS[0]: [r[0] for r in rows], PATHS[1]: [r[1] for r in rows]}
@@ -260,7 +262,7 @@ def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp
         killer = threading.Thread(target=_kill_the_worker_of, args=(
             client, 1, tmp_path / "members" / "member_00003.h5", killed), daemon=True)
         killer.start()
-        result = rj.sweep(model, points, PROFILE, t_end=0.02, grid=False, settings=SETTINGS,
+        result = rj.sweep(model, points, PROFILE, t_end=T_END, grid=False, settings=SETTINGS,
                           out=tmp_path, batch_size=3, client=client, progress=False)
         killer.join(timeout=5)
         after = client.run(os.getpid)
@@ -272,11 +274,14 @@ def test_on_a_local_cluster_a_lost_worker_costs_only_its_batch(model, swept, tmp
         first, redone = result.member(i), result.member(i + 3)
         np.testing.assert_array_equal(first["journal_disp"].values,
                                       redone["journal_disp"].values)
-    # The same members as this module's sweep (its first segment).
-    n = len(result.member(0)["time"])
-    np.testing.assert_allclose(result.member(1)["journal_disp"].values,
-                               swept.member(2)["journal_disp"].values[:n], rtol=1e-9,
-                               atol=1e-15)
+    # The same members as this module's sweep (its values: the preset's, the larger
+    # clearance), over the same whole run.
+    for i, j in ((0, 0), (1, 2)):
+        np.testing.assert_array_equal(result.member(i)["time"].values,
+                                      swept.member(j)["time"].values)
+        np.testing.assert_allclose(result.member(i)["journal_disp"].values,
+                                   swept.member(j)["journal_disp"].values, rtol=1e-9,
+                                   atol=1e-15)
     assert rj.SweepResult.load(tmp_path).status == ["ok"] * 6
 
 
