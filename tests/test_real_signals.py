@@ -1,10 +1,10 @@
 """The CLI run-up as a real process, signalled while it solves.
 
-Ctrl-C (SIGINT) and `kill -9` arrive at a random moment after the first committed
-segment, not at a segment boundary injected by a monkeypatch: the interrupted run says
-where it stopped and how to continue (exit 130, status ``interrupted``), the killed one
-leaves its committed segments, and `--resume` of either gives arrays identical to an
-uninterrupted run of the same command.
+Ctrl-C (SIGINT) and `kill -9` arrive at a random moment after a committed segment, not
+at a segment boundary injected by a monkeypatch: the interrupted run says where it
+stopped and how to continue (exit 130, status ``interrupted``); its `--resume`, killed
+while it solves, leaves every committed segment; and `--resume` of that gives arrays
+identical to an uninterrupted run of the same command.
 """
 
 import os
@@ -93,13 +93,14 @@ def _committed_segments(path):
     return -1 if checkpoint is None else int(checkpoint["segment"])
 
 
-def _signal_while_solving(config, out, signum, seed):
-    """Start a run-up, wait for its first committed segment, then a random 0-0.5 s more,
-    and send ``signum``; returns the finished process's (code, stderr, segments done)."""
-    child = _run_up(config, out)
+def _signal_while_solving(config, out, signum, seed, resume=False, after=-1):
+    """Start a run-up (``resume``: its ``--resume``), wait until it has committed a
+    segment beyond ``after``, then a random 0-0.5 s more, and send ``signum``; returns
+    the finished process's (code, stderr, segments done)."""
+    child = _run_up(config, out, *(["--resume"] if resume else []))
     path = out / "runup.h5"
     deadline = time.monotonic() + 240.0
-    while _committed_segments(path) < 0:
+    while _committed_segments(path) <= after:
         assert child.poll() is None, child.communicate()
         assert time.monotonic() < deadline, "no segment committed in 240 s"
         time.sleep(0.05)
@@ -151,28 +152,34 @@ def _resume(config, out):
     return RunUpResult.load(out / "runup.h5")
 
 
-def test_ctrl_c_while_solving_exits_130_says_where_and_resume_equals_uninterrupted(
+def test_ctrl_c_then_kill_9_while_solving_and_resume_equals_uninterrupted(
         config, uninterrupted, tmp_path):
+    """One run signalled twice: Ctrl-C while it solves, then `kill -9` while its resume
+    solves, then a second resume (three processes, not four: a signalled run and a
+    resume per signal, the kill's run being the first resume)."""
+    path = tmp_path / "runup.h5"
     code, stderr, done = _signal_while_solving(config, tmp_path, signal.SIGINT, seed=1)
     assert code == 130, stderr
     assert "interrupted at t = " in stderr and "continue with: " in stderr
     assert "--resume" in stderr and "Traceback" not in stderr
-    partial = RunUpResult.load(tmp_path / "runup.h5")
+    partial = RunUpResult.load(path)
     assert partial.status == "interrupted"
-    assert partial.data.sizes["time"] < uninterrupted.data.sizes["time"]
-    assert _committed_segments(tmp_path / "runup.h5") >= done
-    _assert_same(_resume(config, tmp_path), uninterrupted)
+    interrupted_rows = partial.data.sizes["time"]
+    assert interrupted_rows < uninterrupted.data.sizes["time"]
+    assert _committed_segments(path) >= done
+    np.testing.assert_array_equal(partial["time"].values,
+                                  uninterrupted["time"].values[:interrupted_rows])
 
-
-def test_kill_9_while_solving_keeps_committed_segments_and_resume_equals_uninterrupted(
-        config, uninterrupted, tmp_path):
-    code, _, done = _signal_while_solving(config, tmp_path, signal.SIGKILL, seed=2)
+    # kill -9 of the resume, after it has committed a segment of its own
+    code, _, done = _signal_while_solving(config, tmp_path, signal.SIGKILL, seed=2,
+                                          resume=True, after=_committed_segments(path))
     assert code == -signal.SIGKILL
-    killed = RunUpResult.load(tmp_path / "runup.h5")  # readable, its committed rows only
+    killed = RunUpResult.load(path)  # readable, its committed rows only
     assert killed.status == "running"
     n = killed.data.sizes["time"]
-    assert 0 < n < uninterrupted.data.sizes["time"]
-    np.testing.assert_array_equal(killed["time"].values,
-                                  uninterrupted["time"].values[:n])
-    assert _committed_segments(tmp_path / "runup.h5") >= done
+    assert interrupted_rows < n < uninterrupted.data.sizes["time"]
+    np.testing.assert_array_equal(killed["time"].values, uninterrupted["time"].values[:n])
+    for name in CHANNEL_DIMS:  # the rows before and after the first resume, as uninterrupted
+        np.testing.assert_array_equal(killed[name].values, uninterrupted[name].values[:n])
+    assert _committed_segments(path) >= done
     _assert_same(_resume(config, tmp_path), uninterrupted)

@@ -90,3 +90,36 @@ def test_missing_channel_is_an_error_not_a_half_written_file(tmp_path):
     with pytest.raises(ValueError, match="lengths"):
         writer.append(np.arange(4.0), _channels(3), {"segment": 0})
     assert RunUpResult.load(path).data.sizes["time"] == 0
+
+
+def test_a_resumed_run_is_running_again_once_it_commits(tmp_path):
+    """Ctrl-C leaves "interrupted"; the resume's first committed segment makes the file
+    (and the in-memory recorder) "running" again, so that a resume killed later is
+    recorded as running (in progress, or killed), not as interrupted; its end is "ok"."""
+    from rotorjax.dynamics.recorder import MemoryRecorder, RunMeta
+    from rotorjax.io.results import HDF5Recorder, read_attrs
+
+    meta = RunMeta(attrs={"model": {}, "coupling": "rigid"}, probes=("nose",),
+                   bearings=("compressor", "turbine"), clearance_inner=(12e-6, 12e-6),
+                   clearance_outer=(30e-6, 30e-6))
+    path = tmp_path / "run.h5"
+    segment = _channels(4)
+    times = [np.arange(1, 5) * 1e-3, np.arange(5, 9) * 1e-3]
+    first = HDF5Recorder(path)
+    memory = MemoryRecorder()
+    for recorder in (first, memory):
+        assert recorder.start(meta) is None
+        recorder.append(times[0], segment, {"segment": 0, "state": np.zeros(3)})
+        recorder.finish("interrupted", {})
+    first.close()
+    resumed = HDF5Recorder(path, resume=True)
+    for recorder, status in ((resumed, lambda: read_attrs(path)["status"]),
+                             (memory, lambda: memory.status)):
+        stored = recorder.start(meta)
+        assert stored.status == "interrupted" == status()
+        recorder.append(times[1], segment, {"segment": 1, "state": np.ones(3)})
+        assert status() == "running"
+        recorder.finish("ok", {})
+        assert status() == "ok"
+    resumed.close()
+    assert RunUpResult.load(path).data.sizes["time"] == 8

@@ -147,6 +147,7 @@ class MemoryRecorder:
 
     def append(self, time, channels, checkpoint):
         check_segment(time, channels)
+        self.status = "running"  # a continued run is in progress again
         self._times.append(np.asarray(time, dtype=float))
         self._segments.append({n: np.asarray(channels[n], dtype=float) for n in CHANNEL_DIMS})
         self.checkpoint = checkpoint
