@@ -16,6 +16,9 @@ On a GPU machine ``--gpu`` runs the rotorjax batches on the GPU (LSODA stays on 
 
 Run: ``python benchmarks/sweep.py`` (``--batch 1 8 32 128``, ``--devices 2``).
 
+``--runups T --dask-workers N`` times ``rj.sweep`` of whole run-ups (result files and
+summaries included) in this process and on a local Dask cluster of N worker processes.
+
 ``--runups T`` times whole segmented run-ups instead (``rotorjax.dynamics.sweep.
 simulate_sweep``, what ``rotorjax.sweep`` runs per batch): the same members from rest
 over the first T seconds of the preset's run-up, in memory, one compiled batched solve
@@ -48,8 +51,14 @@ def parse_args(argv=None):
     p.add_argument("--json", default=None)
     p.add_argument("--runups", type=float, default=None, metavar="T",
                    help="time whole run-ups over [0, T] s instead of windows")
+    p.add_argument("--dask-workers", type=int, default=None, metavar="N",
+                   help="with --runups: time rj.sweep on a local Dask cluster of N "
+                        "single-threaded worker processes against rj.sweep in this process")
     p.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    if args.dask_workers is not None and (args.runups is None or args.dask_workers < 1):
+        p.error("--dask-workers N needs --runups T and N >= 1")
+    return args
 
 
 def _reexec(args):
@@ -83,6 +92,8 @@ def main(argv=None):
     from runup import NumpyConstants, log, machine_info, numba_rhs
 
     model, profile, settings = rj.presets.passenger_car(), rj.LinearRamp(), SolverSettings()
+    if args.dask_workers is not None:
+        return _dask_runups(args, model, profile, settings, log, machine_info)
     if args.runups is not None:
         return _runups(args, model, profile, settings, log, machine_info)
     t0, t1 = args.t0, args.t0 + args.duration
@@ -190,6 +201,70 @@ def _runups(args, model, profile, settings, log, machine_info):
     for r in rows:
         print(f"| {r['batch']} | {r['devices']} | {r['wall_s']:.2f} | {r['per_member_s']:.3f} "
               f"| {r['first_call_s']:.1f} | {r['steps_max']} |")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"machine": machine_info(), "runups_s": args.runups, "rows": rows}, f,
+                      indent=2, default=float)
+    return 0
+
+
+def _dask_runups(args, model, profile, settings, log, machine_info):
+    """Whole run-ups over [0, args.runups] with ``rj.sweep`` (files, summaries and all, as
+    a user runs it): in this process (one batch of all members, pinned to one core after
+    compiling) and on a local Dask cluster of ``args.dask_workers`` worker processes
+    (one thread each, the members split into one batch per worker). Each first call
+    compiles (on the cluster: in every worker, from the shared compile cache after the
+    first) and is timed apart; then ``args.repeat`` timed calls, each into a new folder."""
+    import tempfile
+
+    from dask.distributed import Client, LocalCluster
+
+    import rotorjax as rj
+    from rotorjax._runtime import enable_compilation_cache
+
+    path = "bearings.inner.viscosity"
+    workers = args.dask_workers
+    scratch = tempfile.mkdtemp(prefix="rotorjax-sweep-bench-")
+    enable_compilation_cache(os.path.join(scratch, "jax-cache"))
+    calls = iter(range(10**6))
+
+    def sweep(values, batch_size, client):
+        out = os.path.join(scratch, f"sweep_{next(calls)}")
+        start = time.perf_counter()
+        result = rj.sweep(model, {path: list(values)}, profile, t_end=args.runups,
+                          grid=False, settings=settings, out=out, batch_size=batch_size,
+                          client=client, progress=False)
+        return time.perf_counter() - start, result
+
+    rows = []
+    with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        for size in args.batch:
+            values = 6e-3 * (np.linspace(0.95, 1.05, size) if size > 1 else np.ones(1))
+            for where, batch_size, on in (("this process", size, None),
+                                          (f"{workers} Dask workers", -(-size // workers),
+                                           client)):
+                log(f"rj.sweep of {size} member(s) over {args.runups} s, {where}: "
+                    "first call ...")
+                first, _ = sweep(values, batch_size, on)
+                walls = []
+                for _ in range(args.repeat):
+                    wall, result = sweep(values, batch_size, on)
+                    walls.append(wall)
+                wall = float(np.median(walls))
+                row = {"members": size, "where": where, "batch_size": batch_size,
+                       "wall_s": wall, "walls_s": walls, "first_call_s": first,
+                       "per_member_s": wall / size, "status": sorted(set(result.status))}
+                rows.append(row)
+                log(json.dumps(row))
+    print(f"Machine: {machine_info()['cpu']}; rj.sweep of whole run-ups over "
+          f"[0, {args.runups}] s, members: inner viscosity x 0.95-1.05, median of "
+          f"{args.repeat}")
+    print("| members | where | batch size | wall [s] | per member [s] | first call [s] |")
+    print("| ---: | --- | ---: | ---: | ---: | ---: |")
+    for r in rows:
+        print(f"| {r['members']} | {r['where']} | {r['batch_size']} | {r['wall_s']:.2f} "
+              f"| {r['per_member_s']:.3f} | {r['first_call_s']:.1f} |")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"machine": machine_info(), "runups_s": args.runups, "rows": rows}, f,
