@@ -194,13 +194,22 @@ def _runups(args, model, profile, settings, log, machine_info):
                "steps_max": int(max(steps)), "status": sorted({o.status for o in outcomes})}
         rows.append(row)
         log(json.dumps(row))
-    print(f"Machine: {machine_info()['cpu']}; whole run-ups over [0, {args.runups}] s, "
-          "members: inner viscosity x 0.95-1.05")
-    print("| members | devices | wall [s] | per member [s] | first call [s] | steps (max) |")
-    print("| ---: | ---: | ---: | ---: | ---: | ---: |")
+    return _report_runups(
+        args, machine_info, f"whole run-ups over [0, {args.runups}] s", rows,
+        {"members": "{batch}", "devices": "{devices}", "wall [s]": "{wall_s:.2f}",
+         "per member [s]": "{per_member_s:.3f}", "first call [s]": "{first_call_s:.1f}",
+         "steps (max)": "{steps_max}"})
+
+
+def _report_runups(args, machine_info, what, rows, columns):
+    """Print the run-up rows as a markdown table (``columns``: header -> format of a
+    row's fields, a right-aligned column unless its header is ``where``) and write them
+    to ``args.json``."""
+    print(f"Machine: {machine_info()['cpu']}; {what}, members: inner viscosity x 0.95-1.05")
+    print("| " + " | ".join(columns) + " |")
+    print("| " + " | ".join("---" if h == "where" else "---:" for h in columns) + " |")
     for r in rows:
-        print(f"| {r['batch']} | {r['devices']} | {r['wall_s']:.2f} | {r['per_member_s']:.3f} "
-              f"| {r['first_call_s']:.1f} | {r['steps_max']} |")
+        print("| " + " | ".join(f.format(**r) for f in columns.values()) + " |")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"machine": machine_info(), "runups_s": args.runups, "rows": rows}, f,
@@ -213,8 +222,9 @@ def _dask_runups(args, model, profile, settings, log, machine_info):
     a user runs it): in this process (one batch of all members, pinned to one core after
     compiling) and on a local Dask cluster of ``args.dask_workers`` worker processes
     (one thread each, the members split into one batch per worker). Each first call
-    compiles (on the cluster: in every worker, from the shared compile cache after the
-    first) and is timed apart; then ``args.repeat`` timed calls, each into a new folder."""
+    compiles (on the cluster: in every worker, with a compile cache they share) and is
+    timed apart; then ``args.repeat`` timed calls, each into a new folder."""
+    import itertools
     import tempfile
 
     from dask.distributed import Client, LocalCluster
@@ -226,7 +236,7 @@ def _dask_runups(args, model, profile, settings, log, machine_info):
     workers = args.dask_workers
     scratch = tempfile.mkdtemp(prefix="rotorjax-sweep-bench-")
     enable_compilation_cache(os.path.join(scratch, "jax-cache"))
-    calls = iter(range(10**6))
+    calls = itertools.count()
 
     def sweep(values, batch_size, client):
         out = os.path.join(scratch, f"sweep_{next(calls)}")
@@ -257,19 +267,12 @@ def _dask_runups(args, model, profile, settings, log, machine_info):
                        "per_member_s": wall / size, "status": sorted(set(result.status))}
                 rows.append(row)
                 log(json.dumps(row))
-    print(f"Machine: {machine_info()['cpu']}; rj.sweep of whole run-ups over "
-          f"[0, {args.runups}] s, members: inner viscosity x 0.95-1.05, median of "
-          f"{args.repeat}")
-    print("| members | where | batch size | wall [s] | per member [s] | first call [s] |")
-    print("| ---: | --- | ---: | ---: | ---: | ---: |")
-    for r in rows:
-        print(f"| {r['members']} | {r['where']} | {r['batch_size']} | {r['wall_s']:.2f} "
-              f"| {r['per_member_s']:.3f} | {r['first_call_s']:.1f} |")
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump({"machine": machine_info(), "runups_s": args.runups, "rows": rows}, f,
-                      indent=2, default=float)
-    return 0
+    return _report_runups(
+        args, machine_info,
+        f"rj.sweep of whole run-ups over [0, {args.runups}] s, median of {args.repeat}", rows,
+        {"members": "{members}", "where": "{where}", "batch size": "{batch_size}",
+         "wall [s]": "{wall_s:.2f}", "per member [s]": "{per_member_s:.3f}",
+         "first call [s]": "{first_call_s:.1f}"})
 
 
 def eqx_tree_at(model, scale):

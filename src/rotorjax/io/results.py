@@ -286,7 +286,7 @@ class HDF5Recorder:
         self.path = Path(path)
         self.resume = resume
         self.writer = None
-        self._running = False  # "running" recorded (a new file starts so)
+        self._running = not resume  # the file says "running" (a new one starts so)
         self._lock = OutputLock(self.path.with_name(self.path.name + ".lock"), str(self.path))
 
     def start(self, meta):
@@ -314,11 +314,11 @@ class HDF5Recorder:
 
     def append(self, time, channels, checkpoint):
         self.writer.append(time, channels, checkpoint)
-        if self.resume and not self._running:
+        if not self._running:
             # a continued run is in progress again: killed from here on, the file says
             # "running" (in progress, or killed), not the "interrupted" of its Ctrl-C
             self.writer.finish("running")
-        self._running = True
+            self._running = True
 
     def finish(self, status, info):
         self.writer.finish(status, {"run_info": info})
