@@ -1,7 +1,11 @@
 """How rotorjax sets up XLA on the CPU (rotorjax._runtime)."""
 
+import json
 import os
+import subprocess
+import sys
 import threading
+from pathlib import Path
 
 import pytest
 
@@ -29,6 +33,43 @@ def test_single_thread_flags_are_added_once_and_respect_the_user():
     pool = {"ROTORJAX_XLA_THREADS": "pool"}
     _runtime.configure_xla_threads(pool)
     assert "XLA_FLAGS" not in pool
+
+
+_COUNT_POOL_THREADS = """
+import collections, json, os, sys
+import rotorjax, jax
+names = collections.Counter(open(f"/proc/self/task/{t}/comm").read().strip()
+                            for t in os.listdir("/proc/self/task"))
+print(json.dumps({"pool": names["tf_XLAEigen"], "devices": len(jax.devices()),
+                  "affinity": sorted(os.sched_getaffinity(0))}))
+"""
+
+
+def _pool_threads(**environ):
+    """XLA's CPU client pool (its ``tf_XLAEigen`` threads) in a fresh process."""
+    env = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", "ROTORJAX_XLA_THREADS")}
+    out = subprocess.run([sys.executable, "-c", _COUNT_POOL_THREADS], env=env | environ,
+                         capture_output=True, text=True, check=True, timeout=120)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity") or not Path("/proc/self/task").is_dir(),
+                    reason="thread affinity and /proc are Linux features")
+def test_the_cpu_client_starts_with_one_pool_thread_per_device_and_all_cores_back():
+    cores = sorted(os.sched_getaffinity(0))
+    single = _pool_threads()
+    assert single == {"pool": 1, "devices": 1, "affinity": cores}
+    two = _pool_threads(XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    assert two == {"pool": min(2, len(cores)), "devices": 2, "affinity": cores}
+    # the user's choice: XLA's own pool, sized by the cores
+    assert _pool_threads(ROTORJAX_XLA_THREADS="pool")["pool"] == len(cores)
+
+
+def test_host_device_count_reads_the_flag_then_the_jax_variable():
+    assert _runtime.host_device_count({}) == 1
+    assert _runtime.host_device_count({"JAX_NUM_CPU_DEVICES": "3"}) == 3
+    flags = "--xla_force_host_platform_device_count=2 --foo --xla_force_host_platform_device_count=4"
+    assert _runtime.host_device_count({"XLA_FLAGS": flags, "JAX_NUM_CPU_DEVICES": "3"}) == 4
 
 
 def test_cache_dir_follows_the_environment(tmp_path):

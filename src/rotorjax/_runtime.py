@@ -8,12 +8,20 @@ Parallel work belongs one level up: a batch of run-ups sharded over host devices
 JAX starts its CPU backend, rotorjax adds the single-thread flags to ``XLA_FLAGS``
 unless the user set them or set ``ROTORJAX_XLA_THREADS=pool``.
 
-Even single-threaded, XLA hands the iterations of a compiled loop between the threads
-of its CPU client; on a multi-core machine every hand-over may cross cores, and a run-up
-(1.7 M loop iterations) then runs 2-2.5x slower than with the whole process on one core
-(measured: 30 s against 14.7 s for the first 2 s of the preset's run-up).
-:func:`one_core` keeps the process on one core of those it may use; the CLI does
-that for a run-up (``--no-pin`` leaves the scheduler free).
+Those flags do not size the CPU client's own thread pool: XLA sizes it from the cores
+the process may use when the client starts (its ``tf_XLAEigen`` threads), and hands the
+iterations of a compiled loop between those threads. On a 2-core machine a run-up then
+stepped at 57 us per step with the process pinned to one core after the start and 44 us
+unpinned, against 33 us with a client started on one core (passenger-car preset,
+AMD EPYC, segments 0.4-1.2 s). :func:`start_backends` therefore starts JAX's backends
+with the process on one core per host device (one by default), then gives the process
+back all its cores: the pool has one thread per device. It costs the compile its
+second core (the client compiles with its pool: the first segment's solve 7.2-7.6 s
+against 5.2 s), once, where the steps of a 10 s run-up save about 40 s.
+
+:func:`one_core` keeps the process on one core of those it may use; the CLI does that
+for a run-up after its first segment (``--no-pin`` leaves the scheduler free): on a
+client started with a pool of several threads, every loop hand-over may cross cores.
 
 The compilation cache (JAX's persistent cache) keeps compiled solves between
 processes, so a second CLI run of the same model structure does not compile again;
@@ -27,6 +35,7 @@ default ``$XDG_CACHE_HOME/rotorjax/jax`` (``~/.cache/rotorjax/jax``).
 
 import contextlib
 import os
+import re
 from pathlib import Path
 
 SINGLE_THREAD_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
@@ -48,6 +57,46 @@ def configure_xla_threads(environ=os.environ) -> None:
                                                  for g in flags)]
     kept = [f for f in flags if f.split("=")[0] not in {b.split("=")[0] for b in bare}]
     environ["XLA_FLAGS"] = " ".join([*kept, *missing, *bare])
+
+
+def host_device_count(environ=os.environ) -> int:
+    """The number of CPU devices JAX will start: ``--xla_force_host_platform_device_count``
+    of ``XLA_FLAGS`` (the last one given), else ``JAX_NUM_CPU_DEVICES``, else 1."""
+    counts = re.findall(r"--xla_force_host_platform_device_count=(\d+)",
+                        environ.get("XLA_FLAGS", ""))
+    if counts:
+        return max(1, int(counts[-1]))
+    return max(1, int(environ.get("JAX_NUM_CPU_DEVICES", "0") or 0))
+
+
+def start_backends(environ=os.environ) -> bool:
+    """Start JAX's backends now, on one core per host device (module docstring), unless
+    they have started already or ``ROTORJAX_XLA_THREADS=pool``; returns whether it did.
+
+    The process is kept on ``host_device_count`` of its cores (chosen by the process id,
+    as :func:`one_core` does, so that concurrent processes spread) only while the
+    backends start; every thread is given back all its cores afterwards. Where affinity
+    cannot be set, the backends start as they would have.
+    """
+    import jax
+    from jax._src import xla_bridge
+
+    if environ.get("ROTORJAX_XLA_THREADS", "single") == "pool" or \
+            xla_bridge.backends_are_initialized():
+        return False
+    if not hasattr(os, "sched_setaffinity"):
+        jax.devices()
+        return True
+    allowed = sorted(os.sched_getaffinity(0))
+    n = min(host_device_count(environ), len(allowed))
+    first = os.getpid() % len(allowed)
+    cores = {allowed[(first + k) % len(allowed)] for k in range(n)}
+    _set_affinity(cores)
+    try:
+        jax.devices()
+    finally:
+        _set_affinity(set(allowed))
+    return True
 
 
 def cache_dir(environ=os.environ) -> Path:
