@@ -1,6 +1,7 @@
 """Coupled run-up: rotor, rings and housing modes in one ODE (paper Sec. 3.2)."""
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -84,3 +85,69 @@ def test_coupled_system_state_includes_the_housing_modes(housing):
     x = system.initial_state()
     assert system.vector_field(0.0, x, PROFILE).shape == x.shape
     assert jnp.all(jnp.isfinite(system.vector_field(0.0, x, PROFILE)))
+
+
+class _OwnCoordinates(eqx.Module):
+    """The reduced housing without its modal form (no ``modes``): the coupled system keeps
+    its Craig-Bampton coordinates, dense ``M, K, C``."""
+
+    M: jnp.ndarray
+    K: jnp.ndarray
+    C: jnp.ndarray
+    shell_map: jnp.ndarray
+    probe_map: jnp.ndarray
+
+
+def test_the_modal_housing_is_a_diagonal_plus_the_shell_forces_in_the_jacobian(housing):
+    """The coupled system takes the housing in its modal coordinates, where the housing's
+    velocity rows of the Jacobian are the modal damping and stiffness diagonals plus the
+    shell-force input columns times the film slopes (what the linear solves assume,
+    rotorjax.dynamics.rosenbrock.DiagonalSubsystem): checked at a generic state, every
+    film loaded and moving; the Craig-Bampton form has no such structure."""
+    system = rj.build_system(_with_housing(housing), coupling="coupled")
+    assert system.housing_modal
+    U, d_v, d_z = (np.asarray(a) for a in system.housing_structure())
+    x = system.initial_state() + 0.3 * jax.random.normal(jax.random.key(3), (system.layout.size,))
+    _, jac, _ = system.linearise(0.004, x, PROFILE)
+    sl = system.layout.slices()
+    rows = np.asarray(jac)[sl["v_housing"]]
+    outside_inputs = np.eye(U.shape[0]) - U @ np.linalg.pinv(U)
+    for columns, diagonal in ((sl["v_housing"], d_v), (sl["z_housing"], d_z)):
+        film_part = rows[:, columns] - np.diag(diagonal)
+        assert np.abs(film_part).max() > 1e-3 * np.abs(diagonal).max()  # the films are there
+        assert np.abs(outside_inputs @ film_part).max() < 1e-12 * np.abs(rows).max()
+    own = rj.build_system(_with_own_coordinates(housing), coupling="coupled")
+    assert not own.housing_modal and own.housing_structure() is None
+
+
+def _with_own_coordinates(housing):
+    model = _with_housing(housing)
+    h = model.housing
+    return eqx.tree_at(lambda m: m.housing, model,
+                       _OwnCoordinates(h.M, h.K, h.C, h.shell_map, h.probe_map))
+
+
+def test_modal_and_craig_bampton_housing_coordinates_give_the_same_coupled_solve(housing):
+    """The same coupled equations in the housing's modal coordinates (the default, solved
+    with the structured inverse) and in its Craig-Bampton ones (dense block inverse): the
+    same journal, shell and housing-probe motion over a window from rest."""
+    settings = rj.SolverSettings(rtol=1e-9, atol=1e-11)
+    ts = jnp.linspace(0.002, 0.02, 10)
+    solves = {}
+    for name, model in (("modal", _with_housing(housing)), ("own", _with_own_coordinates(housing))):
+        system = rj.build_system(model, coupling="coupled")
+        solves[name] = rj.solve_window(system, PROFILE, system.initial_state(), 0.0, 0.02, ts,
+                                       settings)
+    clearance = float(housing_clearance(_with_housing(housing)))
+    for channel in ("journal_disp", "shell_disp", "ring_disp"):
+        np.testing.assert_allclose(solves["modal"].channels[channel],
+                                   solves["own"].channels[channel], rtol=0,
+                                   atol=1e-6 * clearance)
+    probe = np.asarray(solves["own"].channels["housing_probe_disp"])
+    np.testing.assert_allclose(solves["modal"].channels["housing_probe_disp"], probe,
+                               rtol=0, atol=1e-6 * np.abs(probe).max())
+    assert np.abs(np.asarray(solves["own"].channels["shell_disp"])).max() > 5e-4 * clearance
+
+
+def housing_clearance(model):
+    return min(min(b.inner.clearance, b.outer.clearance) for b in model.bearings)

@@ -525,6 +525,88 @@ def test_every_solve_path_differentiates_as_a_dense_solve_under_jit_vmap(n, z, v
         assert float(grads[2]) == 0.0  # no kinematic rows: the rate does not enter
 
 
+def _modal_subsystem_system(rng, structured=True):
+    """An 18-state Jacobian with kinematic rows: rotor positions 0-2 (velocities 8-10),
+    two other rows 11-12, and a modal subsystem of five oscillators (positions 3-7,
+    velocities 13-17) whose velocity rows are diagonals plus two input columns U (a
+    DiagonalSubsystem); ``structured=False`` adds a term outside U's span."""
+    n, rate = 18, 6.3e3
+    z, v, s = np.r_[0:8], np.r_[8:11, 13:18], np.r_[13:18]
+    jac = rng.standard_normal((n, n)) * 1e3
+    jac[z] = 0.0
+    jac[z, v] = rate
+    U = rng.standard_normal((5, 2))
+    d_v, d_z = -rng.uniform(10.0, 1e3, 5), -rng.uniform(1e3, 1e5, 5)
+    jac[np.ix_(s, s)] = np.diag(d_v) + U @ rng.standard_normal((2, 5)) * 1e3
+    jac[np.ix_(s, z[3:])] = np.diag(d_z) + U @ rng.standard_normal((2, 5)) * 1e3
+    if not structured:
+        jac[13, 14] += 5e2
+    structure = rosenbrock.DiagonalSubsystem.of(jnp.asarray(U), jnp.asarray(d_v),
+                                                jnp.asarray(d_z))
+    return jac, (z, v, rate), s, structure
+
+
+def test_a_modal_subsystem_block_is_inverted_as_a_diagonal_plus_low_rank(monkeypatch):
+    """With a DiagonalSubsystem the solver inverts the subsystem's block of the Schur
+    complement by Woodbury (one 2 x 2 elimination, then the 5 other rows), never by a
+    5-column elimination, and solves the same system as a dense solve, with the
+    derivative of one (jvp, grad); where the block is not of that form the answer is
+    wrong, so the structure is what the solve uses."""
+    from rotorjax.dynamics.rosenbrock import _w_solver
+
+    rng = np.random.default_rng(11)
+    h, gamma = 1e-5, 0.21
+    jac, kinematics, s, structure = _modal_subsystem_system(rng)
+    z, v, rate = kinematics
+    rhs = rng.standard_normal(jac.shape[0])
+
+    def dense(h_jac, rhs):
+        m = h_jac.at[z].set(0.0).at[z, v].set(h * rate)
+        return jnp.linalg.solve(jnp.eye(h_jac.shape[0]) / gamma - m, rhs)
+
+    sizes, woodbury = [], []
+    with monkeypatch.context() as spies:
+        spies.setattr(rosenbrock, "_gauss_jordan_inverse",
+                      _spy_sizes(rosenbrock._gauss_jordan_inverse, sizes))
+        spies.setattr(rosenbrock, "_diagonal_plus_low_rank_inverse",
+                      _spy(rosenbrock._diagonal_plus_low_rank_inverse, "woodbury", woodbury))
+        jax.eval_shape(lambda a: _w_solver(a, h, gamma, kinematics, s, structure)(rhs),
+                       jnp.zeros(jac.shape))
+    assert woodbury == ["woodbury"] and sorted(sizes) == [2, 5]
+
+    def ours(h_jac, rhs):
+        return _w_solver(h_jac, h, gamma, kinematics, s, structure)(rhs)
+
+    args = (jnp.asarray(h * jac), jnp.asarray(rhs))
+    expected = dense(*args)
+    np.testing.assert_allclose(jax.jit(ours)(*args), expected, rtol=1e-9,
+                               atol=1e-12 * np.abs(expected).max())
+    directions = (jnp.asarray(rng.standard_normal(jac.shape)) * 1e-3,
+                  jnp.asarray(rng.standard_normal(rhs.size)))
+    np.testing.assert_allclose(jax.jit(lambda a, d: jax.jvp(ours, a, d)[1])(args, directions),
+                               jax.jvp(dense, args, directions)[1], rtol=1e-8, atol=1e-12)
+    weights = jnp.asarray(rng.standard_normal(rhs.size))
+    got = jax.jit(jax.grad(lambda *a: weights @ ours(*a), argnums=(0, 1)))(*args)
+    want = jax.grad(lambda *a: weights @ dense(*a), argnums=(0, 1))(*args)
+    for g, w in zip(got, want, strict=True):
+        np.testing.assert_allclose(np.asarray(g)[~np.isin(np.arange(g.shape[0]), z)]
+                                   if g.ndim == 2 else g,
+                                   np.asarray(w)[~np.isin(np.arange(w.shape[0]), z)]
+                                   if w.ndim == 2 else w,
+                                   rtol=1e-8, atol=1e-12 * np.abs(w).max())
+    broken, *_ = _modal_subsystem_system(np.random.default_rng(11), structured=False)
+    wrong = jax.jit(ours)(jnp.asarray(h * broken), jnp.asarray(rhs))
+    right = dense(jnp.asarray(h * broken), jnp.asarray(rhs))
+    assert np.abs(np.asarray(wrong - right)).max() > 1e-6 * np.abs(np.asarray(right)).max()
+
+
+def _spy_sizes(original, sizes):
+    def spy(matrix):
+        sizes.append(matrix.shape[-1])
+        return original(matrix)
+    return spy
+
+
 def test_kinematic_inverse_derivatives_are_the_inverse_s_under_jit_vmap():
     """The derivative of _kinematic_inverse (its own rule, two products) equals JAX's
     derivative of a dense inverse of W = I / gamma - M, M = h_jac on the rows o and

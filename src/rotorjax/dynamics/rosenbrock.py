@@ -225,6 +225,40 @@ class RosenbrockInterpolation(dfx.AbstractLocalInterpolation):
         return jtu.tree_map(_point, self.y0, self.y1, self.rows)
 
 
+class DiagonalSubsystem(eqx.Module):
+    """A linear subsystem in its modal coordinates, driven by the rest through a few inputs.
+
+    For the velocity rows ``s`` of a :class:`LinearisedODETerm`'s ``subsystem``, with
+    ``z_s`` their kinematic partners (positions whose rate they are), the Jacobian has the
+    form
+
+        J[s, s] = diag(velocity_diagonal) + input_map X,
+        J[s, z_s] = diag(position_diagonal) + input_map Y,
+
+    for any ``X``, ``Y`` (the inputs' own slopes, whatever the state): uncoupled damped
+    oscillators (modal damping and stiffness on the diagonals) whose only coupling is
+    through the ``r`` columns of ``input_map``, e.g. a housing in its modal coordinates
+    driven by the bearing-shell forces (``r = 4`` for two shells). The solver then inverts
+    that block of the Schur complement as a diagonal plus a rank-``r`` term
+    (:func:`_diagonal_plus_low_rank_inverse`): one ``r x r`` elimination instead of one
+    pivot column per mode. It must hold exactly (the order conditions assume the exact
+    ``W^-1``); tests/test_rosenbrock.py checks the inverse, and tests/test_coupled.py the
+    run-up's housing.
+    """
+
+    input_map: jax.Array
+    """``(n_s, r)``: the columns through which the rest of the state enters the rows s."""
+    input_pinv: jax.Array
+    """``(r, n_s)``: a left inverse of ``input_map`` (:meth:`of` takes the pseudo-inverse)."""
+    velocity_diagonal: jax.Array
+    position_diagonal: jax.Array
+
+    @classmethod
+    def of(cls, input_map, velocity_diagonal, position_diagonal):
+        return cls(input_map, jnp.linalg.pinv(input_map), velocity_diagonal,
+                   position_diagonal)
+
+
 class LinearisedODETerm(dfx.ODETerm):
     """An ODETerm that also knows its own linearisation.
 
@@ -246,6 +280,10 @@ class LinearisedODETerm(dfx.ODETerm):
     the kinematic elimination are too many for one explicit inverse, the solver inverts
     this block and its Schur complement separately (:func:`_block_inverse`): two small
     inverses instead of one large one or an LU."""
+    subsystem_structure: DiagonalSubsystem | None = None
+    """Optional: the ``subsystem`` is modal with a few inputs (:class:`DiagonalSubsystem`),
+    and its block of every linear solve is inverted as a diagonal plus a low-rank term
+    (needs ``kinematics`` and ``subsystem``)."""
 
 
 def _unwrap(terms):
@@ -263,6 +301,14 @@ def _own_subsystem(terms):
     if not isinstance(term, LinearisedODETerm) or term.subsystem is None:
         return None
     return np.asarray(term.subsystem)
+
+
+def _own_structure(terms):
+    """The ``subsystem_structure`` of a (possibly wrapped) LinearisedODETerm, else None."""
+    term, _ = _unwrap(terms)
+    if not isinstance(term, LinearisedODETerm):
+        return None
+    return term.subsystem_structure
 
 
 def _own_kinematics(terms):
@@ -389,7 +435,8 @@ def _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate):
     return _take(_take(ordered, back, axis=0), back, axis=1)
 
 
-def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem):
+def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem,
+                             structure=None):
     """``(factors, apply)`` with ``apply(factors, rhs) = (I / gamma - h J)^-1 rhs``, from
     the explicit inverse of the Schur complement S of the kinematic rows
     (:func:`_schur_complement`), formed by blocks with the state indices ``subsystem`` as
@@ -398,10 +445,24 @@ def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem)
     The rows o of ``W^-1`` are ``G = [S^-1, C]`` (:func:`_kinematic_inverse`), kept with
     their columns in the state's order, so a solve is one product ``u_o = G rhs`` and one
     fused expression ``u_z = gamma r_z + gamma h rate E u_o`` that also puts every row in
-    its place (the rows z of ``W^-1`` are never formed)."""
+    its place (the rows z of ``W^-1`` are never formed).
+
+    With a ``structure`` (:class:`DiagonalSubsystem`) the subsystem's block of S is a
+    diagonal plus a low-rank term and is inverted as that
+    (:func:`_diagonal_plus_low_rank_inverse`): its diagonal is
+    ``1 / gamma - h d_v - gamma h rate h d_z`` (``d_v``, ``d_z`` the structure's velocity
+    and position diagonals, the second through the kinematic columns of S)."""
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
-    schur_inverse = _block_inverse(schur, _positions(other, subsystem))
+    invert_first = _gauss_jordan_inverse
+    if structure is not None:
+        diagonal = (1.0 / gamma - h * structure.velocity_diagonal
+                    - coupling * h * structure.position_diagonal)
+
+        def invert_first(block):
+            return _diagonal_plus_low_rank_inverse(block, diagonal, structure.input_map,
+                                                   structure.input_pinv)
+    schur_inverse = _block_inverse(schur, _positions(other, subsystem), invert_first)
     ordered = jnp.concatenate([schur_inverse, gamma * (schur_inverse @ hj_oz)], axis=1)
     back = np.argsort(np.concatenate([other, z_index]))
 
@@ -432,13 +493,16 @@ def _kinematic_lu_factors(h_jac, h, gamma, z_index, v_index, rate):
     return (jsl.lu_factor(schur), hj_oz, coupling), apply
 
 
-def _w_factors(h_jac, h, gamma, kinematics, subsystem):
+def _w_factors(h_jac, h, gamma, kinematics, subsystem, structure=None):
     """``(factors, apply)``: what a solve with ``W = I / gamma - h J`` needs, computed once
     per step, and the solve ``apply(factors, rhs)`` (:func:`_w_solver`)."""
     n = h_jac.shape[0]
     if kinematics is not None:
         z_index = np.asarray(kinematics[0])
         size = n - z_index.size
+        if structure is not None and _fits_blocks(size, subsystem, structured=True):
+            return _kinematic_block_factors(h_jac, h, gamma, *kinematics, subsystem,
+                                            structure)
         if size <= EXPLICIT_INVERSE_MAX_SIZE:
             return _kinematic_inverse(h_jac, h, gamma, *kinematics), jnp.matmul
         if _fits_blocks(size, subsystem):
@@ -452,7 +516,7 @@ def _w_factors(h_jac, h, gamma, kinematics, subsystem):
     return jsl.lu_factor(w), jsl.lu_solve
 
 
-def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
+def _w_solver(h_jac, h, gamma, kinematics, subsystem=None, structure=None):
     """``rhs -> (I / gamma - h J)^-1 rhs`` for every stage of one step.
 
     Up to :data:`EXPLICIT_INVERSE_MAX_SIZE` (after the kinematic elimination) the
@@ -461,11 +525,14 @@ def _w_solver(h_jac, h, gamma, kinematics, subsystem=None):
     solves is several. Larger systems with a ``subsystem`` (state indices, see
     :class:`LinearisedODETerm`) whose two blocks fit :data:`BLOCK_INVERSE_MAX_SIZE` form
     the inverse by blocks (:func:`_block_inverse`); the others keep the LU factorisation.
+    A modal subsystem (``structure``, :class:`DiagonalSubsystem`, with ``kinematics``)
+    takes the block inverse whatever the size, its own block by
+    :func:`_diagonal_plus_low_rank_inverse`, where the other rows fit.
 
     Each solve is differentiated as the solve it is (:func:`_solve_of_w`): one more solve
     per tangent, never the derivative of the inverse or of the factorisation.
     """
-    factors, apply = _w_factors(h_jac, h, gamma, kinematics, subsystem)
+    factors, apply = _w_factors(h_jac, h, gamma, kinematics, subsystem, structure)
     if kinematics is None:
         z_index = v_index = np.zeros(0, dtype=int)
         rate = jnp.zeros((), h_jac.dtype)
@@ -515,13 +582,15 @@ def _solve_of_w(apply, z_index, v_index):
     return solve
 
 
-def _fits_blocks(size, subsystem):
+def _fits_blocks(size, subsystem, structured=False):
     """Whether a ``subsystem`` is given and it and the other ``size - len(subsystem)``
-    rows each fit :data:`BLOCK_INVERSE_MAX_SIZE` (and neither is empty)."""
+    rows each fit :data:`BLOCK_INVERSE_MAX_SIZE` (and neither is empty); a ``structured``
+    subsystem (no elimination of its own) may be of any size."""
     if subsystem is None:
         return False
     block = np.asarray(subsystem).size
-    return 0 < block < size and max(block, size - block) <= BLOCK_INVERSE_MAX_SIZE
+    largest = size - block if structured else max(block, size - block)
+    return 0 < block < size and largest <= BLOCK_INVERSE_MAX_SIZE
 
 
 def _positions(index, subset):
@@ -535,7 +604,7 @@ def _positions(index, subset):
     return positions
 
 
-def _block_inverse(matrix, first):
+def _block_inverse(matrix, first, invert_first=None):
     """The inverse of ``matrix`` by block elimination: the rows and columns ``first``
     (static positions) form the block ``A`` inverted first, the others ``D``::
 
@@ -543,7 +612,8 @@ def _block_inverse(matrix, first):
         T = D - C A^-1 B,
 
     with ``A^-1`` and ``T^-1`` by Gauss-Jordan (:func:`_gauss_jordan_inverse`; Golub &
-    Van Loan, *Matrix Computations*, 4th ed., 2013, Sec. 3.2.10 and 3.4). Two eliminations
+    Van Loan, *Matrix Computations*, 4th ed., 2013, Sec. 3.2.10 and 3.4), or ``A^-1`` by
+    ``invert_first(A)`` where given. Two eliminations
     of the blocks' sizes cost far less than one of the whole (the work per pivot column
     grows with the square of the size). Pivoting stays inside each block: ``A`` itself
     must be well conditioned, as a diagonal block of ``W = I / gamma - h J`` for a
@@ -555,7 +625,7 @@ def _block_inverse(matrix, first):
     rows_a, rows_d = _take(matrix, first, axis=0), _take(matrix, rest, axis=0)
     m_aa, m_ad = _take(rows_a, first, axis=1), _take(rows_a, rest, axis=1)
     m_da, m_dd = _take(rows_d, first, axis=1), _take(rows_d, rest, axis=1)
-    a_inverse = _gauss_jordan_inverse(m_aa)
+    a_inverse = (_gauss_jordan_inverse if invert_first is None else invert_first)(m_aa)
     a_inverse_b = a_inverse @ m_ad
     c_a_inverse = m_da @ a_inverse
     t_inverse = _gauss_jordan_inverse(m_dd - m_da @ a_inverse_b)
@@ -566,6 +636,30 @@ def _block_inverse(matrix, first):
                                jnp.concatenate([x_da, t_inverse], axis=1)], axis=0)
     back = np.argsort(np.concatenate([first, rest]))
     return _take(_take(ordered, back, axis=0), back, axis=1)
+
+
+def _diagonal_plus_low_rank_inverse(matrix, diagonal, columns, left_inverse):
+    """The inverse of ``matrix = diag(diagonal) + U Z`` for the ``(n, r)`` columns
+    ``U = columns`` (``left_inverse`` a left inverse of U) and some ``(r, n)`` Z, by the
+    Sherman-Morrison-Woodbury formula (Golub & Van Loan, *Matrix Computations*, 4th ed.,
+    2013, Sec. 2.1.4):
+
+        Z = U^+ (matrix - diag(diagonal)),
+        matrix^-1 = D^-1 - D^-1 U (I_r + Z D^-1 U)^-1 Z D^-1,
+
+    one ``r x r`` Gauss-Jordan elimination (:func:`_gauss_jordan_inverse`) and a few
+    products instead of ``n`` pivot columns. Exact where ``matrix`` has that form: the
+    part of ``matrix - D`` outside the span of U is not seen. ``diagonal`` must have no
+    zero (for a damped modal subsystem in ``W = I / gamma - h J`` it is at least
+    ``1 / gamma``).
+    """
+    inverse_diagonal = 1.0 / diagonal
+    low_rank = left_inverse @ (matrix - jnp.diag(diagonal))  # Z
+    d_inv_u = inverse_diagonal[:, None] * columns
+    z_d_inv = low_rank * inverse_diagonal[None, :]
+    capacitance = jnp.eye(columns.shape[1], dtype=matrix.dtype) + low_rank @ d_inv_u
+    return jnp.diag(inverse_diagonal) - d_inv_u @ (_gauss_jordan_inverse(capacitance)
+                                                   @ z_d_inv)
 
 
 @jax.custom_jvp
@@ -709,7 +803,7 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
             jacobian, f0 = jax.jacfwd(increment_in_state_and_time, has_aux=True)(z0)
             h_jac, h2_dfdt = jacobian[:, :-1], jacobian[:, -1]
         solve_w = _w_solver(h_jac, dt, tableau.gamma, _own_kinematics(terms),
-                            _own_subsystem(terms))
+                            _own_subsystem(terms), _own_structure(terms))
         first = solve_w(f0 + tableau.time_weights[0] * h2_dfdt)
         if self.unroll_stages:
             increments = self._unrolled_stages(increment, t0, dt, y0_flat, h2_dfdt, solve_w,

@@ -16,7 +16,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from rotorjax.dynamics.root_finder import ConvergingChord
-from rotorjax.dynamics.rosenbrock import AbstractRosenbrock, LinearisedODETerm, Rodas4, Rodas5P
+from rotorjax.dynamics.rosenbrock import (
+    AbstractRosenbrock,
+    DiagonalSubsystem,
+    LinearisedODETerm,
+    Rodas4,
+    Rodas5P,
+)
 from rotorjax.dynamics.system import OMEGA_REF
 from rotorjax.model.floating_ring import check_contact
 
@@ -100,13 +106,16 @@ def _linearise(t, x, args):
 def _term(settings, system):
     """The vector field, with its cheap linearisation, its kinematic rows (dz/dt =
     omega_ref v, eliminated from the linear solves) and, coupled, the housing velocities
-    as the block the linear solves invert on its own, for the Rosenbrock solvers."""
+    as the block the linear solves invert on its own (in modal coordinates, as a
+    diagonal plus the shell forces' low-rank term), for the Rosenbrock solvers."""
     if isinstance(settings.make_solver(), AbstractRosenbrock):
         z, v = system.layout.kinematic_pairs()
         housing = system.layout.slices()["v_housing"]
         subsystem = tuple(range(housing.start, housing.stop)) or None
-        return LinearisedODETerm(_vector_field, _linearise, kinematics=(z, v, OMEGA_REF),
-                                 subsystem=subsystem)
+        structure = system.housing_structure()
+        return LinearisedODETerm(
+            _vector_field, _linearise, kinematics=(z, v, OMEGA_REF), subsystem=subsystem,
+            subsystem_structure=None if structure is None else DiagonalSubsystem.of(*structure))
     return dfx.ODETerm(_vector_field)
 
 

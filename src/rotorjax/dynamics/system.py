@@ -105,6 +105,9 @@ class RunUpSystem(eqx.Module):
     """dv_h/dt = housing_dynamics @ [z_h, v_h, F_shell] (coupled runs only)."""
     shell_map: Float[Array, "nb2 nh"] | None  # shell position [m] = shell_map @ z_h
     housing_probe_map: Float[Array, "np3 nh"] | None  # housing probe position [m] (x, y, z)
+    housing_modal: bool = eqx.field(static=True, default=False)
+    """Coupled: the housing states are its modal coordinates (``M = I``, diagonal ``K`` and
+    ``C``; :func:`_housing_coordinates`)."""
     # The folded form (class docstring), filled by build_system from `assemble`.
     film_bank: FilmBank | None = None
     linear_matrices: Float[Array, "3 N N"] | None = None  # A_0, A_1 (x W'), A_2 (x W)
@@ -306,6 +309,19 @@ class RunUpSystem(eqx.Module):
         return eqx.tree_at(lambda s: s.state_products, self, self._stacked_products(),
                            is_leaf=lambda leaf: leaf is None)
 
+    def housing_structure(self):
+        """``(input_map, velocity_diagonal, position_diagonal)`` of a modal housing's
+        velocity rows (None otherwise): ``dv_h/dt = diag(d_z) z_h + diag(d_v) v_h +
+        input_map F_shell`` (:meth:`assemble`), so the Jacobian's rows ``v_h`` are those
+        diagonals plus ``input_map`` times the shell forces' slopes
+        (:class:`rotorjax.dynamics.rosenbrock.DiagonalSubsystem`)."""
+        if not (self.layout.n_housing and self.housing_modal):
+            return None
+        n = self.layout.n_housing
+        blocks = self.housing_dynamics
+        return (blocks[:, 2 * n:], jnp.diagonal(blocks[:, n:2 * n]),
+                jnp.diagonal(blocks[:, :n]))
+
     def vector_field(self, t, x, profile):
         drive = self._drive(t, profile)
         linear, Z = self._state_products(x, drive[0])
@@ -470,16 +486,14 @@ def _build_system(model, coupling: Coupling) -> RunUpSystem:
     rotor_constant = mass_solve(gravity_force) / (scale * OMEGA_REF)
 
     housing_dynamics = shell_map = housing_probe_map = None
-    n_h = 0
+    n_h, modal = 0, False
     if coupling is Coupling.COUPLED:
-        housing = model.housing
-        n_h = housing.M.shape[0]
-        shell_rows = housing.shell_map.reshape(-1, n_h)
+        M_h, K_h, C_h, shell_rows, probe_rows, modal = _housing_coordinates(model.housing)
+        n_h = M_h.shape[0]
         h_scale = _coordinate_scale(shell_rows, ["x"] * shell_rows.shape[0], length_scale)
-        housing_dynamics, _ = _second_order_dynamics(
-            housing.M, [housing.K], [housing.C], shell_rows.T, h_scale)
+        housing_dynamics, _ = _second_order_dynamics(M_h, [K_h], [C_h], shell_rows.T, h_scale)
         shell_map = shell_rows * h_scale[None, :]
-        housing_probe_map = housing.probe_map.reshape(-1, n_h) * h_scale[None, :]
+        housing_probe_map = probe_rows * h_scale[None, :]
 
     system = RunUpSystem(
         layout=StateLayout(n_rotor=T.shape[1], n_bearings=len(model.bearings), n_housing=n_h),
@@ -494,5 +508,28 @@ def _build_system(model, coupling: Coupling) -> RunUpSystem:
         housing_dynamics=housing_dynamics,
         shell_map=shell_map,
         housing_probe_map=housing_probe_map,
+        housing_modal=modal,
     )
     return system.folded()
+
+
+def _housing_coordinates(housing):
+    """``(M, K, C, shell rows, probe rows, modal)`` of the coupled housing: in its modal
+    coordinates where it has them (a :class:`rotorjax.reduction.housing.ReducedHousing`:
+    ``modes()``, mass-normalised, its damping modal by construction), so that ``M = I``
+    and ``K``, ``C`` are diagonal (``modal`` True: the linear solves then invert the
+    housing's block as a diagonal plus the shell forces' rank-4 term,
+    :class:`rotorjax.dynamics.rosenbrock.DiagonalSubsystem`); else in its own
+    coordinates (any linear structure with ``M, K, C, shell_map, probe_map``). The same
+    equations either way: ``q = Phi eta`` with ``Phi^T M Phi = I``, ``Phi^T K Phi =
+    diag(omega^2)``, ``Phi^T C Phi = diag(2 zeta omega)`` (Chopra, *Dynamics of
+    Structures*, 4th ed., 2012, Sec. 10.10 and 11.5)."""
+    if callable(getattr(housing, "modes", None)):
+        modes = housing.modes()
+        n = modes.omega.shape[0]
+        return (jnp.eye(n, dtype=modes.omega.dtype), jnp.diag(modes.omega ** 2),
+                jnp.diag(2.0 * modes.damping_ratio * modes.omega),
+                modes.shell_gain.reshape(-1, n), modes.probe_gain.reshape(-1, n), True)
+    n = housing.M.shape[0]
+    return (housing.M, housing.K, housing.C, housing.shell_map.reshape(-1, n),
+            housing.probe_map.reshape(-1, n), False)
