@@ -47,8 +47,8 @@ def run_up_command(
     progress: Annotated[bool, typer.Option(help="show a progress bar")] = True,
     pin: Annotated[bool, typer.Option(
         help="step on one CPU core after the first segment, which compiles with every "
-             "core (2-2.5x faster than letting XLA's threads migrate between cores; "
-             "docs/numerics.md)")] = True,
+             "core (keeps XLA's threads from migrating between cores where its CPU client "
+             "has several; docs/numerics.md)")] = True,
     threshold: Annotated[bool, typer.Option(
         help="add the tolerance-free Sub 1 threshold (Floquet stability of the synchronous "
              "orbit, about 1 minute on the preset) to summary.json")] = False,

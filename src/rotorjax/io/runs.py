@@ -44,9 +44,11 @@ def run_up(
         progress: show a progress bar over simulated time and rotor speed, and the stop
             message.
         pin: step on one CPU core after the first segment (which compiles the solve
-            with every core): on a multi-core machine 2-2.5x faster than letting XLA's
-            threads migrate between cores (docs/numerics.md, "How XLA runs on the CPU");
-            the process's affinity is restored afterwards.
+            with every core), so that XLA's threads do not migrate between cores: 2-2.5x
+            faster where its CPU client has a pool of several threads (JAX started
+            before rotorjax, or ``ROTORJAX_XLA_THREADS=pool``); with the one-thread pool
+            that ``import rotorjax`` starts it makes no difference (docs/numerics.md,
+            "How XLA runs on the CPU"). The process's affinity is restored afterwards.
 
     Returns a :class:`RunUpResult`; ``result.status`` is ``"ok"`` for a complete run,
     otherwise the reason it stopped (``"contact"``, ``"max_steps"``,
