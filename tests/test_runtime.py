@@ -47,7 +47,8 @@ print(json.dumps({"pool": names["tf_XLAEigen"], "devices": len(jax.devices()),
 
 def _pool_threads(**environ):
     """XLA's CPU client pool (its ``tf_XLAEigen`` threads) in a fresh process."""
-    env = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", "ROTORJAX_XLA_THREADS")}
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("XLA_FLAGS", "ROTORJAX_XLA_THREADS", "JAX_NUM_CPU_DEVICES")}
     out = subprocess.run([sys.executable, "-c", _COUNT_POOL_THREADS], env=env | environ,
                          capture_output=True, text=True, check=True, timeout=120)
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -61,15 +62,16 @@ def test_the_cpu_client_starts_with_one_pool_thread_per_device_and_all_cores_bac
     assert single == {"pool": 1, "devices": 1, "affinity": cores}
     two = _pool_threads(XLA_FLAGS="--xla_force_host_platform_device_count=2")
     assert two == {"pool": min(2, len(cores)), "devices": 2, "affinity": cores}
+    assert _pool_threads(JAX_NUM_CPU_DEVICES="2") == two
     # the user's choice: XLA's own pool, sized by the cores
     assert _pool_threads(ROTORJAX_XLA_THREADS="pool")["pool"] == len(cores)
 
 
-def test_host_device_count_reads_the_flag_then_the_jax_variable():
+def test_host_device_count_reads_the_flag_then_jax_s_setting():
     assert _runtime.host_device_count({}) == 1
-    assert _runtime.host_device_count({"JAX_NUM_CPU_DEVICES": "3"}) == 3
+    assert _runtime.host_device_count({}, configured=3) == 3
     flags = "--xla_force_host_platform_device_count=2 --foo --xla_force_host_platform_device_count=4"
-    assert _runtime.host_device_count({"XLA_FLAGS": flags, "JAX_NUM_CPU_DEVICES": "3"}) == 4
+    assert _runtime.host_device_count({"XLA_FLAGS": flags}, configured=3) == 4
 
 
 def test_cache_dir_follows_the_environment(tmp_path):

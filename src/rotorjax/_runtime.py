@@ -59,14 +59,16 @@ def configure_xla_threads(environ=os.environ) -> None:
     environ["XLA_FLAGS"] = " ".join([*kept, *missing, *bare])
 
 
-def host_device_count(environ=os.environ) -> int:
+def host_device_count(environ=os.environ, configured: int = -1) -> int:
     """The number of CPU devices JAX will start: ``--xla_force_host_platform_device_count``
-    of ``XLA_FLAGS`` (the last one given), else ``JAX_NUM_CPU_DEVICES``, else 1."""
+    of ``XLA_FLAGS`` (the last one given), else ``configured`` (JAX's
+    ``jax_num_cpu_devices``, which also reads ``JAX_NUM_CPU_DEVICES``) where positive,
+    else 1."""
     counts = re.findall(r"--xla_force_host_platform_device_count=(\d+)",
                         environ.get("XLA_FLAGS", ""))
     if counts:
         return max(1, int(counts[-1]))
-    return max(1, int(environ.get("JAX_NUM_CPU_DEVICES", "0") or 0))
+    return max(1, int(configured))
 
 
 def start_backends(environ=os.environ) -> bool:
@@ -88,7 +90,7 @@ def start_backends(environ=os.environ) -> bool:
         jax.devices()
         return True
     allowed = sorted(os.sched_getaffinity(0))
-    n = min(host_device_count(environ), len(allowed))
+    n = min(host_device_count(environ, jax.config.jax_num_cpu_devices), len(allowed))
     first = os.getpid() % len(allowed)
     cores = {allowed[(first + k) % len(allowed)] for k in range(n)}
     _set_affinity(cores)
