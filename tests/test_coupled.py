@@ -151,3 +151,26 @@ def test_modal_and_craig_bampton_housing_coordinates_give_the_same_coupled_solve
 
 def housing_clearance(model):
     return min(min(b.inner.clearance, b.outer.clearance) for b in model.bearings)
+
+
+def test_a_coupled_solve_differentiates_through_the_modal_housing(housing):
+    """Forward mode through the coupled solve with respect to the housing stiffness: its
+    modes (rotorjax.linalg.eigen's own derivative), the modal form and the structured
+    solves, against central differences."""
+    import diffrax as dfx
+
+    settings = rj.SolverSettings(rtol=1e-10, atol=1e-12)
+    ts = jnp.linspace(0.001, 0.005, 5)
+
+    def shell_motion(scale):
+        model = _with_housing(housing, stiffness_factor=scale)
+        system = rj.build_system(model, "coupled")
+        window = rj.solve_window(system, PROFILE, system.initial_state(), 0.0, 0.005, ts,
+                                 settings, adjoint=dfx.ForwardMode())
+        return jnp.sum(window.channels["shell_disp"][-1] ** 2) * 1e18  # [um^2]
+
+    _, derivative = jax.jvp(shell_motion, (1.0,), (1.0,))
+    step = 1e-4
+    central = (shell_motion(1.0 + step) - shell_motion(1.0 - step)) / (2 * step)
+    assert abs(float(central)) > 1.0  # the shells move with the housing's stiffness
+    np.testing.assert_allclose(float(derivative), float(central), rtol=1e-5)
