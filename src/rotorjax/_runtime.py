@@ -15,9 +15,9 @@ stepped at 57 us per step with the process pinned to one core after the start an
 unpinned, against 33 us with a client started on one core (passenger-car preset,
 AMD EPYC, segments 0.4-1.2 s). :func:`start_backends` therefore starts JAX's backends
 with the process on one core per host device (one by default), then gives the process
-back all its cores: the pool has one thread per device. It costs the compile its
-second core (the client compiles with its pool: the first segment's solve 7.2-7.6 s
-against 5.2 s), once, where the steps of a 10 s run-up save about 40 s.
+back all its cores: the pool has one thread per device, and the compiler, whose threads
+are not the pool's, keeps every core (the first segment's solve compiled in 4.8 s
+against 5.2 s before; a process kept on one core throughout compiled it in 7.2-8.0 s).
 
 :func:`one_core` keeps the process on one core of those it may use; the CLI does that
 for a run-up after its first segment (``--no-pin`` leaves the scheduler free): on a
