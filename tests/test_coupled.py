@@ -138,7 +138,7 @@ def test_modal_and_craig_bampton_housing_coordinates_give_the_same_coupled_solve
         system = rj.build_system(model, coupling="coupled")
         solves[name] = rj.solve_window(system, PROFILE, system.initial_state(), 0.0, 0.02, ts,
                                        settings)
-    clearance = float(housing_clearance(_with_housing(housing)))
+    clearance = float(system.length_scale)  # the smallest film clearance
     for channel in ("journal_disp", "shell_disp", "ring_disp"):
         np.testing.assert_allclose(solves["modal"].channels[channel],
                                    solves["own"].channels[channel], rtol=0,
@@ -148,9 +148,6 @@ def test_modal_and_craig_bampton_housing_coordinates_give_the_same_coupled_solve
                                rtol=0, atol=1e-6 * np.abs(probe).max())
     assert np.abs(np.asarray(solves["own"].channels["shell_disp"])).max() > 5e-4 * clearance
 
-
-def housing_clearance(model):
-    return min(min(b.inner.clearance, b.outer.clearance) for b in model.bearings)
 
 
 def test_a_coupled_solve_differentiates_through_the_modal_housing(housing):

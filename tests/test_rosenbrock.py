@@ -588,12 +588,14 @@ def test_a_modal_subsystem_block_is_inverted_as_a_diagonal_plus_low_rank(monkeyp
     weights = jnp.asarray(rng.standard_normal(rhs.size))
     got = jax.jit(jax.grad(lambda *a: weights @ ours(*a), argnums=(0, 1)))(*args)
     want = jax.grad(lambda *a: weights @ dense(*a), argnums=(0, 1))(*args)
+    rows_o = ~np.isin(np.arange(jac.shape[0]), z)  # h_jac's rows z do not enter
+
+    def used(a):
+        return np.asarray(a)[rows_o] if a.ndim == 2 else np.asarray(a)
+
     for g, w in zip(got, want, strict=True):
-        np.testing.assert_allclose(np.asarray(g)[~np.isin(np.arange(g.shape[0]), z)]
-                                   if g.ndim == 2 else g,
-                                   np.asarray(w)[~np.isin(np.arange(w.shape[0]), z)]
-                                   if w.ndim == 2 else w,
-                                   rtol=1e-8, atol=1e-12 * np.abs(w).max())
+        np.testing.assert_allclose(used(g), used(w), rtol=1e-8,
+                                   atol=1e-12 * np.abs(w).max())
     broken, *_ = _modal_subsystem_system(np.random.default_rng(11), structured=False)
     wrong = jax.jit(ours)(jnp.asarray(h * broken), jnp.asarray(rhs))
     right = dense(jnp.asarray(h * broken), jnp.asarray(rhs))

@@ -454,7 +454,7 @@ def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem,
     and position diagonals, the second through the kinematic columns of S)."""
     schur, hj_oz, other, v_in_other, coupling = _schur_complement(
         h_jac, h, gamma, z_index, v_index, rate)
-    invert_first = _gauss_jordan_inverse
+    invert_first = None  # Gauss-Jordan (_block_inverse's default)
     if structure is not None:
         diagonal = (1.0 / gamma - h * structure.velocity_diagonal
                     - coupling * h * structure.position_diagonal)
