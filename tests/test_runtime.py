@@ -35,6 +35,66 @@ def test_single_thread_flags_are_added_once_and_respect_the_user():
     assert "XLA_FLAGS" not in pool
 
 
+def test_loop_kernel_flags_are_added_once_and_respect_the_user():
+    env = {}
+    assert _runtime.configure_xla_loops(env, "0.10.2")
+    flags = env["XLA_FLAGS"].split()
+    assert flags == [f"--xla_backend_extra_options={_runtime.LOOP_KERNEL_OPTION}="
+                     f"{_runtime.LOOP_KERNEL_BYTES}", f"{_runtime.YNN_FUSION_FLAG}="]
+    assert _runtime.configure_xla_loops(env, "0.10.2")
+    assert env["XLA_FLAGS"].split() == flags
+    # jaxlib 0.7-0.8 have the option but no YNNPACK fusions (nor their flag)
+    older = {}
+    assert _runtime.configure_xla_loops(older, "0.8.1")
+    assert _runtime.YNN_FUSION_FLAG not in older["XLA_FLAGS"]
+    # before 0.7 XLA would abort on the unknown option: nothing is added
+    oldest = {}
+    assert not _runtime.configure_xla_loops(oldest, "0.6.2")
+    assert "XLA_FLAGS" not in oldest
+    # other backend options of the user's are kept and ours joins them; their own
+    # threshold (0 turns the kernels off) and YNN setting win
+    user = {"XLA_FLAGS": "--xla_backend_extra_options=foo=1"}
+    _runtime.configure_xla_loops(user, "0.10.2")
+    assert (f"--xla_backend_extra_options=foo=1,{_runtime.LOOP_KERNEL_OPTION}="
+            f"{_runtime.LOOP_KERNEL_BYTES}") in user["XLA_FLAGS"].split()
+    off = {"XLA_FLAGS": f"--xla_backend_extra_options={_runtime.LOOP_KERNEL_OPTION}=0 "
+                        f"{_runtime.YNN_FUSION_FLAG}=dot"}
+    assert not _runtime.configure_xla_loops(off, "0.10.2")
+    assert off["XLA_FLAGS"].split() == [f"--xla_backend_extra_options="
+                                        f"{_runtime.LOOP_KERNEL_OPTION}=0",
+                                        f"{_runtime.YNN_FUSION_FLAG}=dot"]
+    thunks = {"ROTORJAX_XLA_LOOPS": "thunks"}
+    assert not _runtime.configure_xla_loops(thunks, "0.10.2")
+    assert "XLA_FLAGS" not in thunks
+    # with the thread flags, the bare token stays last
+    both = {}
+    _runtime.configure_xla_loops(both, "0.10.2")
+    _runtime.configure_xla_threads(both)
+    assert both["XLA_FLAGS"].split()[-1] == "intra_op_parallelism_threads=1"
+
+
+def test_the_solve_s_step_loop_is_compiled_as_one_kernel():
+    """What the loop flags are for (docs/numerics.md): XLA compiles the adaptive step loop
+    into one kernel only if it holds no custom call, scatter or library dot. A change
+    that brings one into the loop (a LAPACK solve, a batched index update, ...) would
+    make every step about 2x slower without failing anything else."""
+    import jax
+    import jax.numpy as jnp
+
+    import rotorjax as rj
+    from rotorjax.dynamics.solve import solve_window
+    from rotorjax.presets import jeffcott_floating_ring
+
+    assert _runtime.loops_compiled()  # conftest leaves XLA_FLAGS as rotorjax set them
+    system = rj.build_system(jeffcott_floating_ring())
+    profile = rj.ConstantSpeed(300.0)
+    ts = jnp.linspace(1e-3, 1e-2, 10)
+    compiled = jax.jit(lambda y: solve_window(system, profile, y, 0.0, 1e-2, ts).y_end
+                       ).lower(system.initial_state()).compile().as_text()
+    assert "while(" in compiled
+    assert "xla_cpu_small_call" in compiled
+
+
 _COUNT_POOL_THREADS = """
 import collections, json, os, sys
 import rotorjax, jax

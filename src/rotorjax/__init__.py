@@ -1,15 +1,17 @@
 """rotorjax: differentiable nonlinear rotordynamics of turbochargers on JAX.
 
 Importing the package enables float64 in JAX (the dynamics need it, see
-docs/numerics.md), runs XLA on the CPU with one thread per device unless told otherwise
-(rotorjax._runtime: it starts JAX's backends on import) and prints nothing. The public API is re-exported flat here;
+docs/numerics.md), runs XLA on the CPU with one thread per device and each small loop compiled as one
+kernel unless told otherwise (rotorjax._runtime: it starts JAX's backends on import) and prints nothing. The public API is re-exported flat here;
 grouped by topic below; each name lives in one small module of its own (the layers:
 docs/architecture.md).
 """
 
+from rotorjax._runtime import configure_xla_loops as _configure_xla_loops
 from rotorjax._runtime import configure_xla_threads as _configure_xla_threads
 from rotorjax._runtime import start_backends as _start_backends
 
+_configure_xla_loops()
 _configure_xla_threads()
 
 import jax as _jax  # noqa: E402

@@ -36,9 +36,20 @@ default ``$XDG_CACHE_HOME/rotorjax/jax`` (``~/.cache/rotorjax/jax``).
 import contextlib
 import os
 import re
+from importlib import metadata
 from pathlib import Path
 
 SINGLE_THREAD_FLAGS = ("--xla_cpu_multi_thread_eigen=false", "intra_op_parallelism_threads=1")
+
+LOOP_KERNEL_OPTION = "xla_cpu_small_while_loop_byte_threshold"
+"""XLA:CPU backend option (jaxlib >= 0.7): a ``while`` loop that accesses fewer bytes
+than this, and holds no custom call, scatter, sort or library (Eigen) dot, is compiled
+into one kernel instead of one runtime call (a thunk) per operation per iteration."""
+LOOP_KERNEL_BYTES = 1_000_000_000
+"""Large enough for every loop of a run-up, a sweep batch or its gradient."""
+YNN_FUSION_FLAG = "--xla_cpu_experimental_ynn_fusion_type"
+"""jaxlib >= 0.9 hands dots to YNNPACK as custom fusions, which keep a loop out of one
+kernel; an empty list of fusion types turns them off."""
 
 
 def configure_xla_threads(environ=os.environ) -> None:
@@ -57,6 +68,43 @@ def configure_xla_threads(environ=os.environ) -> None:
                                                  for g in flags)]
     kept = [f for f in flags if f.split("=")[0] not in {b.split("=")[0] for b in bare}]
     environ["XLA_FLAGS"] = " ".join([*kept, *missing, *bare])
+
+
+def configure_xla_loops(environ=os.environ, jaxlib_version: str | None = None) -> bool:
+    """Have XLA:CPU compile each small loop, such as a solve's step loop, as one kernel
+    (:data:`LOOP_KERNEL_OPTION`, :data:`YNN_FUSION_FLAG`; docs/numerics.md, "How XLA runs
+    on the CPU"); idempotent. Returns whether the loops are compiled so.
+
+    A user's own setting of either flag is kept. ``ROTORJAX_XLA_LOOPS=thunks`` leaves
+    XLA's default (one thunk per operation), as does a jaxlib older than 0.7, which
+    has no such option (an unknown flag would abort the process).
+    """
+    if environ.get("ROTORJAX_XLA_LOOPS", "kernel") == "thunks":
+        return False
+    version = _version_tuple(jaxlib_version or metadata.version("jaxlib"))
+    if version < (0, 7):
+        return False
+    flags = environ.get("XLA_FLAGS", "").split()
+    extra = [k for k, f in enumerate(flags) if f.startswith("--xla_backend_extra_options=")]
+    if not extra:
+        flags.insert(0, f"--xla_backend_extra_options={LOOP_KERNEL_OPTION}={LOOP_KERNEL_BYTES}")
+    elif LOOP_KERNEL_OPTION not in flags[extra[-1]]:
+        flags[extra[-1]] += f",{LOOP_KERNEL_OPTION}={LOOP_KERNEL_BYTES}"
+    if version >= (0, 9) and not any(f.split("=")[0] == YNN_FUSION_FLAG for f in flags):
+        flags.insert(1, f"{YNN_FUSION_FLAG}=")
+    environ["XLA_FLAGS"] = " ".join(flags)
+    return loops_compiled(environ)
+
+
+def loops_compiled(environ=os.environ) -> bool:
+    """Whether ``XLA_FLAGS`` asks for small loops as kernels (:func:`configure_xla_loops`;
+    a threshold of 0 turns it off)."""
+    found = re.findall(rf"{LOOP_KERNEL_OPTION}=(\d+)", environ.get("XLA_FLAGS", ""))
+    return bool(found) and int(found[-1]) > 0
+
+
+def _version_tuple(version: str) -> tuple[int, ...]:
+    return tuple(int(part) for part in re.findall(r"\d+", version)[:3])
 
 
 def host_device_count(environ=os.environ, configured: int = -1) -> int:
