@@ -1,4 +1,8 @@
-"""Batched run-up windows: rotorjax ``jit(vmap(solve_window))`` against SciPy LSODA + numba.
+"""Batched run-up windows: rotorjax's batched ``solve_window`` against SciPy LSODA + numba.
+
+The batch runs as ``rj.sweep`` runs it (``rotorjax.dynamics.sweep.over_members``): on CPU
+devices each device solves its members in turn (``lax.map``; every member's step loop
+one compiled kernel), on a GPU side by side (``vmap``).
 
 A sweep member is the passenger-car preset with its inner-film viscosity scaled by a
 factor in [0.95, 1.05] (the issue's parameter study); every member starts from the state
@@ -85,7 +89,7 @@ def main(argv=None):
     import rotorjax as rj
     from rotorjax.dynamics.runup import sample_grid
     from rotorjax.dynamics.solve import SolverSettings, solve_window
-    from rotorjax.dynamics.sweep import map_over_devices, split_shared
+    from rotorjax.dynamics.sweep import map_over_devices, over_members, split_shared
     from rotorjax.dynamics.system import build_system
 
     sys.path.insert(0, os.path.dirname(__file__))
@@ -105,22 +109,26 @@ def main(argv=None):
     def member_model(scale):
         return eqx_tree_at(model, scale)
 
+    devices = jax.devices("gpu") if args.gpu else jax.devices("cpu")[:args.devices]
+
     def members(shared, batched):
         def member(system):
             sol = solve_window(eqx.combine(shared, system), profile, y0, t0, t1, ts, settings)
             return sol.y_end, sol.num_steps, sol.channels["eccentricity_inner"]
 
-        return eqx.filter_vmap(member)(batched)
+        # as rj.sweep: in turn on CPU devices (loops compiled as kernels), else vmapped
+        systems, live = batched
+        return over_members(member, devices)(systems, live)
 
-    devices = jax.devices("gpu") if args.gpu else jax.devices("cpu")[:args.devices]
     mesh = Mesh(np.array(devices), ("member",))
     # as rj.sweep does: the members' systems built in one vmap, the leaves all members
-    # share taken once (split_shared), each device stepping its own members (shard_map)
+    # share taken once (split_shared), each device solving its own members (shard_map)
     build = jax.jit(jax.vmap(lambda s: build_system(member_model(s))))
     solve_all = eqx.filter_jit(map_over_devices(members, devices))
 
     def batched(x):
-        return solve_all(*split_shared(build(x)))
+        shared, systems = split_shared(build(x))
+        return solve_all(shared, (systems, jnp.ones(x.shape, bool)))
     rows = []
     for size in args.batch:
         scales = np.linspace(0.95, 1.05, size) if size > 1 else np.ones(1)

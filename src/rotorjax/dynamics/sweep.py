@@ -4,9 +4,11 @@
 :func:`rotorjax.dynamics.runup.simulate` for every row of ``values`` (the parameters at
 ``paths``, rotorjax.model.parameter_paths) as one batch: the members' systems are built
 by one ``vmap`` of ``build_system`` over the varied leaves (the reduced bases are
-canonical, so every member has the same structure), and each segment is one compiled,
-vmapped call of the window solve for all members. The batch is sharded over
-``jax.devices()`` where there are several. A coupled batch may give every member its
+canonical, so every member has the same structure), and each segment is one compiled
+call of the window solve for all members: on a CPU device the members one after the
+other, each member's step loop one compiled kernel, on a GPU side by side in a ``vmap``
+(:func:`over_members`). The batch is sharded over ``jax.devices()`` where there are
+several. A coupled batch may give every member its
 own reduced housing (``housings=``, one per member, all with one number of modes: the
 members' states must have one size); the build then maps over them too.
 
@@ -27,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm.auto import tqdm
 
-from rotorjax._runtime import one_core
+from rotorjax._runtime import loops_compiled, one_core
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.recorder import CONTINUABLE, STOPPED, Checkpoint, MemoryRecorder
 from rotorjax.dynamics.runup import (
@@ -106,19 +108,57 @@ def take(tree, index):
 
 
 @eqx.filter_jit
-def _batched_segment(shared, batched, profile, y0, t0, t1, ts, settings, devices):
+def _batched_segment(shared, batched, profile, y0, live, t0, t1, ts, settings, devices):
     """One segment of every member: ``shared`` and ``batched`` systems (:func:`split_shared`),
-    the members' start states ``y0``; each device solves its own share."""
+    the members' start states ``y0``; each device solves its own share. A slot with
+    ``live`` false only fills the batch: its result is not used."""
+    def member(system, y):
+        sol = solve_window(eqx.combine(shared, system), profile, y, t0, t1, ts, settings)
+        # the recorders take the channels: the states at every sample would only be
+        # copied to the host and dropped (the end state is in y_end)
+        return eqx.tree_at(lambda s: s.states, sol, None)
+
     def members(shared, batched):
-        def member(system, y):
-            sol = solve_window(eqx.combine(shared, system), profile, y, t0, t1, ts, settings)
-            # the recorders take the channels: the states at every sample would only be
-            # copied to the host and dropped (the end state is in y_end)
-            return eqx.tree_at(lambda s: s.states, sol, None)
+        return over_members(member, devices)(*batched)
 
-        return eqx.filter_vmap(member)(*batched)
+    return map_over_devices(members, devices)(shared, (batched, y0, live))
 
-    return map_over_devices(members, devices)(shared, (batched, y0))
+
+def members_in_turn(devices) -> bool:
+    """Whether a device solves its members one after the other (``lax.map``) rather than
+    side by side (``vmap``): on CPU devices whose loops XLA compiles as one kernel
+    (rotorjax._runtime.configure_xla_loops).
+
+    Why: a ``vmap`` of the adaptive solve steps every member in lockstep and writes each
+    member's samples at its own index, a scatter, which keeps the loop out of one kernel;
+    one member's loop is a kernel. Measured on one core (benchmarks/sweep.py, 0.02 s
+    windows of the preset): 32 members in turn 18.7 ms per member, in a ``vmap``
+    20.8 ms (and a lone member 21 ms; docs/sweeps.md, "Throughput").
+    """
+    return loops_compiled() and all(d.platform == "cpu" for d in devices)
+
+
+def over_members(member, devices):
+    """``member(*args, live)`` for every member of ``args`` (pytrees with the member axis
+    first; ``live``: a bool per member, false for slots that only fill a batch): in turn
+    on CPU devices (:func:`members_in_turn`, a slot that is not live costs nothing),
+    else vmapped (where every slot steps with the others)."""
+    if not members_in_turn(devices):
+        return lambda *args: eqx.filter_vmap(lambda *a: member(*a[:-1]))(*args)
+
+    def in_turn(*args):
+        def one(arrays):
+            member_args = eqx.combine(arrays, static)
+            *inputs, live = member_args
+            shapes = jax.eval_shape(lambda *a: member(*a), *inputs)
+            return jax.lax.cond(live, lambda *a: member(*a),
+                                lambda *a: jax.tree_util.tree_map(
+                                    lambda s: jnp.zeros(s.shape, s.dtype), shapes), *inputs)
+
+        arrays, static = eqx.partition(args, eqx.is_array)
+        return jax.lax.map(one, arrays)
+
+    return in_turn
 
 
 def split_shared(systems):
@@ -148,7 +188,7 @@ def split_shared(systems):
 
 def map_over_devices(fn, devices):
     """``fn(shared, batched)`` (``batched``: pytrees whose arrays all have the member axis
-    first; it returns such pytrees: a ``vmap`` of a member's solve) run on each of
+    first; it returns such pytrees: the members' solves, :func:`over_members`) run on each of
     ``devices`` for its own share of the members, each share independently
     (``jax.shard_map``), with ``shared`` (anything else) on every device.
 
@@ -329,12 +369,14 @@ def simulate_sweep(
                 continue
             slot_member = np.array([i if i in active else active[0] for i in range(n)]
                                    + [active[0]] * (slots - n))
+            live = np.array([i in active for i in range(n)] + [False] * (slots - n))
             y0 = np.stack([members[i].state for i in slot_member])
             t0, t1 = k * segment, (k + 1) * segment
             ts = t0 + segment * np.arange(1, n_per_segment + 1) / n_per_segment
             ts[-1] = t1
             sol = _batched_segment(shared, take(batched, jnp.asarray(slot_member)), profile,
-                                   jnp.asarray(y0), jnp.asarray(t0), jnp.asarray(t1),
+                                   jnp.asarray(y0), jnp.asarray(live), jnp.asarray(t0),
+                                   jnp.asarray(t1),
                                    jnp.asarray(ts), settings, tuple(devices))
             sol = jax.tree_util.tree_map(lambda a: np.asarray(a) if eqx.is_array(a) else a,
                                          sol)
