@@ -1,4 +1,5 @@
-"""How rotorjax runs XLA on the CPU: one thread per device, and a compilation cache.
+"""How rotorjax runs XLA on the CPU: one thread per device, loops as kernels, and a
+compilation cache.
 
 A run-up step is a few hundred very small operations. XLA's CPU runtime would hand them
 to a thread pool, and for operations this small the hand-over costs more than the work
@@ -22,6 +23,11 @@ against 5.2 s before; a process kept on one core throughout compiled it in 7.2-8
 :func:`one_core` keeps the process on one core of those it may use; the CLI does that
 for a run-up after its first segment (``--no-pin`` leaves the scheduler free): on a
 client started with a pool of several threads, every loop hand-over may cross cores.
+
+XLA:CPU also runs a compiled loop as one runtime call (a thunk) per operation per
+iteration unless told to compile small loops as one kernel: :func:`configure_xla_loops`
+tells it so (a rigid run-up step 33.5 -> 17 us, the coupled one 75 -> 57 us, same steps;
+docs/numerics.md, "Each loop one kernel").
 
 The compilation cache (JAX's persistent cache) keeps compiled solves between
 processes, so a second CLI run of the same model structure does not compile again;
