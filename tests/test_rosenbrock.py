@@ -386,7 +386,7 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
 # that each case takes the path it names.
 DEFAULT = {}
 LARGE_AT_16 = {"EXPLICIT_INVERSE_MAX_SIZE": 12, "BLOCK_INVERSE_MAX_SIZE": 9}
-_SPIED = {"_kinematic_inverse": "explicit", "_gauss_jordan_inverse": "explicit",
+_SPIED = {"_kinematic_explicit_factors": "explicit", "_gauss_jordan_inverse": "explicit",
           "_kinematic_block_factors": "blocks", "_block_inverse": "blocks",
           "_kinematic_lu_factors": "lu"}
 
@@ -433,8 +433,8 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem, limi
     """_w_solver (explicit inverse of the Schur complement of the position rows for small
     systems, by blocks where a subsystem is given, its LU for large ones, and all of them
     without kinematic rows) equals a dense solve of (I / gamma - h J) u = r for a
-    Jacobian whose rows z are rate * e_v; so does the explicit _kinematic_inverse."""
-    from rotorjax.dynamics.rosenbrock import _kinematic_inverse, _w_solver
+    Jacobian whose rows z are rate * e_v."""
+    from rotorjax.dynamics.rosenbrock import _w_solver
 
     _set_limits(monkeypatch, limits)
     rng = np.random.default_rng(5)
@@ -450,10 +450,6 @@ def test_every_linear_solve_path_solves_the_same_system(n, z, v, subsystem, limi
         solve = jax.jit(_w_solver(jnp.asarray(h * jac), h, gamma, kinematics, subsystem))
         np.testing.assert_allclose(solve(jnp.asarray(rhs)), expected, rtol=1e-9,
                                    atol=1e-12 * np.abs(expected).max())
-    if n - z.size <= rosenbrock.EXPLICIT_INVERSE_MAX_SIZE:
-        inverse = _kinematic_inverse(jnp.asarray(h * jac), h, gamma, z, v, rate)
-        np.testing.assert_allclose(inverse, np.linalg.inv(w), rtol=1e-9,
-                                   atol=1e-12 * np.abs(np.linalg.inv(w)).max())
     with pytest.raises(ValueError, match="must not overlap"):
         _w_solver(jnp.asarray(h * jac), h, gamma, (z, z, rate))
     if subsystem is not None:
@@ -607,47 +603,6 @@ def _spy_sizes(original, sizes):
         sizes.append(matrix.shape[-1])
         return original(matrix)
     return spy
-
-
-def test_kinematic_inverse_derivatives_are_the_inverse_s_under_jit_vmap():
-    """The derivative of _kinematic_inverse (its own rule, two products) equals JAX's
-    derivative of a dense inverse of W = I / gamma - M, M = h_jac on the rows o and
-    h rate E on the rows z, with respect to h_jac, h and rate, forward and reverse; the
-    rows z of h_jac do not enter."""
-    from rotorjax.dynamics.rosenbrock import _kinematic_inverse
-
-    rng = np.random.default_rng(17)
-    n, z, v = 9, np.array([0, 1, 5]), np.array([7, 3, 2])
-    gamma = 0.21
-    h_jac = jnp.asarray(rng.standard_normal((n, n)) * 0.3)
-    h, rate = jnp.asarray(1e-4), jnp.asarray(6.3e3)
-
-    def dense(h_jac, h, rate):
-        kinematic = jnp.zeros((n, n)).at[z, v].set(h * rate)
-        m = jnp.where(np.isin(np.arange(n), z)[:, None], kinematic, h_jac)
-        return jnp.linalg.inv(jnp.eye(n) / gamma - m)
-
-    def ours(h_jac, h, rate):
-        return _kinematic_inverse(h_jac, h, gamma, z, v, rate)
-
-    np.testing.assert_allclose(jax.jit(ours)(h_jac, h, rate), dense(h_jac, h, rate),
-                               rtol=1e-10, atol=1e-12)
-    directions = (jnp.asarray(rng.standard_normal((n, n))), jnp.asarray(2e-5),
-                  jnp.asarray(40.0))
-    _, tangent = jax.jit(lambda *a: jax.jvp(ours, a, directions))(h_jac, h, rate)
-    _, expected = jax.jvp(dense, (h_jac, h, rate), directions)
-    np.testing.assert_allclose(tangent, expected, rtol=1e-8, atol=1e-10)
-    weights = jnp.asarray(rng.standard_normal((n, n)))
-    grads = jax.jit(jax.grad(lambda *a: jnp.sum(weights * ours(*a)), argnums=(0, 1, 2)))(
-        h_jac, h, rate)
-    expected = jax.grad(lambda *a: jnp.sum(weights * dense(*a)), argnums=(0, 1, 2))(
-        h_jac, h, rate)
-    for got, want in zip(grads, expected):
-        np.testing.assert_allclose(got, want, rtol=1e-8, atol=1e-10)
-    np.testing.assert_array_equal(np.asarray(grads[0])[z], 0.0)
-    batch = jnp.stack([h_jac, 0.5 * h_jac])
-    batched = jax.jit(jax.vmap(jax.grad(lambda a: jnp.sum(weights * ours(a, h, rate)))))(batch)
-    np.testing.assert_allclose(batched[0], grads[0], rtol=1e-12)
 
 
 def test_block_inverse_under_jit_vmap_grad():

@@ -46,7 +46,6 @@ Coefficients:
 """
 
 import dataclasses
-import functools
 from collections.abc import Callable
 from typing import ClassVar
 
@@ -322,8 +321,9 @@ def _own_kinematics(terms):
 
 
 EXPLICIT_INVERSE_MAX_SIZE = 24
-"""Largest system (after the kinematic elimination) whose ``W^-1`` the solver forms
-explicitly in one Gauss-Jordan elimination; larger ones are inverted by blocks where the
+"""Largest system (after the kinematic elimination) whose inverse the solver forms
+explicitly in one Gauss-Jordan elimination (of the Schur complement, where there are
+kinematic rows: :func:`_kinematic_explicit_factors`); larger ones are inverted by blocks where the
 term names a ``subsystem`` (:data:`BLOCK_INVERSE_MAX_SIZE`), else keep an LU
 factorisation and two triangular solves per stage (measured: the one explicit inverse
 wins for the 18 x 18 rigid run-up and loses for the 46 x 46 coupled one,
@@ -378,61 +378,16 @@ def _add_columns(x, index, values):
     return jnp.concatenate(pieces, axis=1)
 
 
-def _kinematic_inverse(h_jac, h, gamma, z_index, v_index, rate):
-    """``(I / gamma - h J)^-1`` as an explicit matrix, from the inverse of the Schur
-    complement S of the kinematic rows (:func:`_schur_complement`):
-
-        u_o = S^-1 r_o + C r_z,                 C = gamma S^-1 (h J_oz),
-        u_z = gamma h rate E (S^-1 r_o + C r_z) + gamma r_z.
-
-    The rows z of ``h_jac`` are not read: they are ``h rate E`` by the term's
-    ``kinematics``. Differentiated as the inverse it is (:func:`_inverse_of_w`), not
-    through the elimination.
-    """
-    return _inverse_of_w(gamma, tuple(np.asarray(z_index).tolist()),
-                         tuple(np.asarray(v_index).tolist()))(h_jac, h, rate)
-
-
-@functools.lru_cache(maxsize=64)
-def _inverse_of_w(gamma, z_index, v_index):
-    """``(h_jac, h, rate) -> W^-1`` for one static kinematic structure, with the inverse's own
-    derivative: ``W = I / gamma - M`` with ``M`` the rows o of ``h_jac`` and the rows z
-    ``h rate E``, so ``d(W^-1) = W^-1 dM W^-1``, two products, where the derivative
-    through the Schur complement, the elimination and the reordering is several dozen
-    small operations (in reverse mode, each a padded cotangent of the whole matrix)."""
-    z_index, v_index = np.asarray(z_index, dtype=int), np.asarray(v_index, dtype=int)
-
-    @jax.custom_jvp
-    def inverse(h_jac, h, rate):
-        return _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate)
-
-    @inverse.defjvp
-    def _jvp(primals, tangents):
-        (h_jac, h, rate), (dh_jac, dh, drate) = primals, tangents
-        x = inverse(h_jac, h, rate)
-        # dM: the rows o of dh_jac, and d(h rate) at the entries (z_j, v_j)
-        other = np.setdiff1d(np.arange(h_jac.shape[-1]), z_index)
-        through_films = _take(x, other, axis=1) @ (_take(dh_jac, other, axis=0) @ x)
-        through_step = (rate * dh + h * drate) * (_take(x, z_index, axis=1)
-                                                  @ _take(x, v_index, axis=0))
-        return x, through_films + through_step
-
-    return inverse
-
-
-def _kinematic_inverse_by_schur(h_jac, h, gamma, z_index, v_index, rate):
-    """:func:`_kinematic_inverse`, computed (the derivative is :func:`_inverse_of_w`'s)."""
-    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
-        h_jac, h, gamma, z_index, v_index, rate)
-    schur_inverse = _gauss_jordan_inverse(schur)
-    c_block = gamma * (schur_inverse @ hj_oz)
-    rows_o = jnp.concatenate([schur_inverse, c_block], axis=1)  # columns (o, z)
-    rows_z = coupling * _take(rows_o, v_in_other, axis=0) + np.concatenate(
-        [np.zeros((z_index.size, other.size)), gamma * np.eye(z_index.size)], axis=1)
-    # Rows and columns are ordered (o, z) so far; back to the state's order.
-    back = np.argsort(np.concatenate([other, z_index]))
-    ordered = jnp.concatenate([rows_o, rows_z], axis=0)
-    return _take(_take(ordered, back, axis=0), back, axis=1)
+def _kinematic_explicit_factors(h_jac, h, gamma, z_index, v_index, rate):
+    """``(factors, apply)`` as :func:`_kinematic_block_factors`, with the Schur complement
+    S inverted whole by Gauss-Jordan elimination (the small systems: the rigid run-up's
+    18 rows). Each solve is one product with the rows o of ``W^-1``, ``G = [S^-1, C]``
+    (18 x 34 for the rigid run-up), and one fused expression for the rows z: half the
+    product with the whole ``W^-1`` that an earlier release formed, and none of its
+    assembly (a rigid step 17.2 -> 16.3 us, with XLA compiling the step loop as one
+    kernel; docs/numerics.md, "Linear solves")."""
+    return _kinematic_rows_factors(h_jac, h, gamma, z_index, v_index, rate,
+                                   _gauss_jordan_inverse)
 
 
 def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem,
@@ -442,7 +397,8 @@ def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem,
     (:func:`_schur_complement`), formed by blocks with the state indices ``subsystem`` as
     the block eliminated first (:func:`_block_inverse`).
 
-    The rows o of ``W^-1`` are ``G = [S^-1, C]`` (:func:`_kinematic_inverse`), kept with
+    The rows o of ``W^-1`` are ``G = [S^-1, C]`` with ``C = gamma S^-1 (h J_oz)`` (from
+    ``u_o = S^-1 (r_o + gamma (h J_oz) r_z)``), kept with
     their columns in the state's order, so a solve is one product ``u_o = G rhs`` and one
     fused expression ``u_z = gamma r_z + gamma h rate E u_o`` that also puts every row in
     its place (the rows z of ``W^-1`` are never formed).
@@ -452,17 +408,28 @@ def _kinematic_block_factors(h_jac, h, gamma, z_index, v_index, rate, subsystem,
     (:func:`_diagonal_plus_low_rank_inverse`): its diagonal is
     ``1 / gamma - h d_v - gamma h rate h d_z`` (``d_v``, ``d_z`` the structure's velocity
     and position diagonals, the second through the kinematic columns of S)."""
-    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
-        h_jac, h, gamma, z_index, v_index, rate)
+    other = np.setdiff1d(np.arange(h_jac.shape[0]), z_index)
+    first = _positions(other, subsystem)
     invert_first = None  # Gauss-Jordan (_block_inverse's default)
     if structure is not None:
         diagonal = (1.0 / gamma - h * structure.velocity_diagonal
-                    - coupling * h * structure.position_diagonal)
+                    - gamma * h * rate * h * structure.position_diagonal)
 
         def invert_first(block):
             return _diagonal_plus_low_rank_inverse(block, diagonal, structure.input_map,
                                                    structure.input_pinv)
-    schur_inverse = _block_inverse(schur, _positions(other, subsystem), invert_first)
+    return _kinematic_rows_factors(
+        h_jac, h, gamma, z_index, v_index, rate,
+        lambda schur: _block_inverse(schur, first, invert_first))
+
+
+def _kinematic_rows_factors(h_jac, h, gamma, z_index, v_index, rate, invert):
+    """``(factors, apply)`` of :func:`_kinematic_block_factors` and
+    :func:`_kinematic_explicit_factors`, with ``invert(S)`` the explicit inverse of the
+    Schur complement (:func:`_schur_complement`)."""
+    schur, hj_oz, other, v_in_other, coupling = _schur_complement(
+        h_jac, h, gamma, z_index, v_index, rate)
+    schur_inverse = invert(schur)
     ordered = jnp.concatenate([schur_inverse, gamma * (schur_inverse @ hj_oz)], axis=1)
     back = np.argsort(np.concatenate([other, z_index]))
 
@@ -504,7 +471,7 @@ def _w_factors(h_jac, h, gamma, kinematics, subsystem, structure=None):
             return _kinematic_block_factors(h_jac, h, gamma, *kinematics, subsystem,
                                             structure)
         if size <= EXPLICIT_INVERSE_MAX_SIZE:
-            return _kinematic_inverse(h_jac, h, gamma, *kinematics), jnp.matmul
+            return _kinematic_explicit_factors(h_jac, h, gamma, *kinematics)
         if _fits_blocks(size, subsystem):
             return _kinematic_block_factors(h_jac, h, gamma, *kinematics, subsystem)
         return _kinematic_lu_factors(h_jac, h, gamma, *kinematics)
