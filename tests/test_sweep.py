@@ -174,6 +174,23 @@ def test_a_member_in_contact_stops_alone_and_keeps_its_data(model, swept):
     assert swept.member(2)["time"].values[-1] == pytest.approx(T_END)
 
 
+@pytest.mark.slow
+def test_on_the_cpu_members_run_in_turn_and_a_vmap_gives_the_same_members(model, swept,
+                                                                          monkeypatch):
+    """On a CPU device a batch's members are solved one after the other (each member's
+    step loop one compiled kernel: rotorjax._runtime.configure_xla_loops), a stopped
+    member's slot skipped; the vmapped batch (what a GPU runs) gives the same members,
+    statuses and steps."""
+    assert sweep_module.members_in_turn(jax.devices("cpu"))
+    monkeypatch.setattr(sweep_module, "members_in_turn", lambda devices: False)
+    vmapped = rj.sweep(model, POINTS, PROFILE, t_end=T_END, grid=False, settings=SETTINGS,
+                       progress=False)
+    assert vmapped.status == swept.status == ["ok", "contact", "ok"]
+    for i in range(3):
+        _assert_same_run(vmapped.member(i), swept.member(i))
+        assert vmapped.summary[i]["n_steps"] == swept.summary[i]["n_steps"]
+
+
 def test_dataset_has_a_member_axis_and_the_parameters_as_coordinates(swept):
     data = swept.data
     assert data.sizes["member"] == 3
