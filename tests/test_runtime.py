@@ -73,6 +73,27 @@ def test_loop_kernel_flags_are_added_once_and_respect_the_user():
     assert both["XLA_FLAGS"].split()[-1] == "intra_op_parallelism_threads=1"
 
 
+def test_importing_rotorjax_after_jax_started_warns_that_steps_are_slower():
+    """Where JAX's backends started before ``import rotorjax`` the loop flags come too late
+    (XLA reads XLA_FLAGS when its CPU backend starts): one RuntimeWarning that says so.
+    None on a normal import, none where the user had set the flags before JAX started,
+    none with ``ROTORJAX_XLA_LOOPS=thunks``."""
+    late = "import jax.numpy as jnp; jnp.ones(1).block_until_ready(); import rotorjax"
+    env = {k: v for k, v in os.environ.items() if k != "XLA_FLAGS"}
+
+    def warnings_of(code, **extra):
+        out = subprocess.run([sys.executable, "-W", "always", "-c", code], env=env | extra,
+                             capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr
+        return out.stderr.count("RuntimeWarning: JAX's backends started before rotorjax")
+
+    assert warnings_of(late) == 1
+    assert warnings_of("import rotorjax") == 0
+    user = f"--xla_backend_extra_options={_runtime.LOOP_KERNEL_OPTION}=1000"
+    assert warnings_of(late, XLA_FLAGS=user) == 0
+    assert warnings_of(late, ROTORJAX_XLA_LOOPS="thunks") == 0
+
+
 def test_the_solve_s_step_loop_is_compiled_as_one_kernel():
     """What the loop flags are for (docs/numerics.md): XLA compiles the adaptive step loop
     into one kernel only if it holds no custom call, scatter or library dot. A change

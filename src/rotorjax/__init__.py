@@ -2,22 +2,31 @@
 
 Importing the package enables float64 in JAX (the dynamics need it, see
 docs/numerics.md), runs XLA on the CPU with one thread per device and each small loop compiled as one
-kernel unless told otherwise (rotorjax._runtime: it starts JAX's backends on import) and prints nothing. The public API is re-exported flat here;
+kernel unless told otherwise (rotorjax._runtime: it starts JAX's backends on import) and prints nothing
+(a ``RuntimeWarning`` where JAX had started its backends before the import, too early for
+those settings). The public API is re-exported flat here;
 grouped by topic below; each name lives in one small module of its own (the layers:
 docs/architecture.md).
 """
 
+import os as _os
+
 from rotorjax._runtime import configure_xla_loops as _configure_xla_loops
 from rotorjax._runtime import configure_xla_threads as _configure_xla_threads
 from rotorjax._runtime import start_backends as _start_backends
+from rotorjax._runtime import warn_if_started_too_early as _warn_if_started_too_early
 
+_flags_before = _os.environ.get("XLA_FLAGS", "")
 _configure_xla_loops()
 _configure_xla_threads()
 
 import jax as _jax  # noqa: E402
+from jax._src import xla_bridge as _xla_bridge  # noqa: E402
 
 _jax.config.update("jax_enable_x64", True)
+_started_before = _xla_bridge.backends_are_initialized()
 _start_backends()
+_warn_if_started_too_early(_flags_before, _started_before)
 
 from rotorjax._version import __version__ as __version__  # noqa: E402
 

@@ -109,6 +109,25 @@ def loops_compiled(environ=os.environ) -> bool:
     return bool(found) and int(found[-1]) > 0
 
 
+def warn_if_started_too_early(flags_before: str, started_before: bool,
+                              environ=os.environ) -> bool:
+    """Warn (``RuntimeWarning``) where JAX's backends had started before ``import rotorjax``
+    (``started_before``), so that the loop flags it added to ``XLA_FLAGS`` (which held
+    ``flags_before``) came too late: every run-up step then costs about twice as much.
+    Returns whether it warned."""
+    import warnings
+
+    if not started_before or not loops_compiled(environ) or \
+            loops_compiled({"XLA_FLAGS": flags_before}):
+        return False
+    warnings.warn(
+        "JAX's backends started before rotorjax was imported, so XLA compiles the solver's "
+        "step loop without rotorjax's settings and run-ups step about 2x slower: import "
+        "rotorjax before running any JAX computation, or set XLA_FLAGS yourself "
+        "(docs/numerics.md, 'Each loop one kernel').", RuntimeWarning, stacklevel=3)
+    return True
+
+
 def _version_tuple(version: str) -> tuple[int, ...]:
     return tuple(int(part) for part in re.findall(r"\d+", version)[:3])
 
