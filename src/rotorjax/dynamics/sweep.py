@@ -144,16 +144,17 @@ def over_members(member, devices):
     on CPU devices (:func:`members_in_turn`, a slot that is not live costs nothing),
     else vmapped (where every slot steps with the others)."""
     if not members_in_turn(devices):
-        return lambda *args: eqx.filter_vmap(lambda *a: member(*a[:-1]))(*args)
+        return lambda *args: eqx.filter_vmap(member)(*args[:-1])
 
     def in_turn(*args):
         def one(arrays):
-            member_args = eqx.combine(arrays, static)
-            *inputs, live = member_args
-            shapes = jax.eval_shape(lambda *a: member(*a), *inputs)
-            return jax.lax.cond(live, lambda *a: member(*a),
-                                lambda *a: jax.tree_util.tree_map(
-                                    lambda s: jnp.zeros(s.shape, s.dtype), shapes), *inputs)
+            *inputs, live = eqx.combine(arrays, static)
+            shapes = jax.eval_shape(member, *inputs)
+
+            def skip(*_):
+                return jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), shapes)
+
+            return jax.lax.cond(live, member, skip, *inputs)
 
         arrays, static = eqx.partition(args, eqx.is_array)
         return jax.lax.map(one, arrays)
