@@ -90,7 +90,7 @@ def main(argv=None):
     from rotorjax.dynamics.runup import sample_grid
     from rotorjax.dynamics.solve import SolverSettings, solve_window
     from rotorjax.dynamics.sweep import map_over_devices, over_members, split_shared
-    from rotorjax.dynamics.system import build_system
+    from rotorjax.dynamics.system import build_system, with_product_patterns
 
     sys.path.insert(0, os.path.dirname(__file__))
     from runup import NumpyConstants, log, machine_info, numba_rhs
@@ -123,11 +123,12 @@ def main(argv=None):
     mesh = Mesh(np.array(devices), ("member",))
     # as rj.sweep does: the members' systems built in one vmap, the leaves all members
     # share taken once (split_shared), each device solving its own members (shard_map)
+    # (and their zero patterns, the union over the members, as rj.sweep finds them)
     build = jax.jit(jax.vmap(lambda s: build_system(member_model(s))))
     solve_all = eqx.filter_jit(map_over_devices(members, devices))
 
     def batched(x):
-        shared, systems = split_shared(build(x))
+        shared, systems = split_shared(with_product_patterns(build(x)))
         return solve_all(shared, (systems, jnp.ones(x.shape, bool)))
     rows = []
     for size in args.batch:

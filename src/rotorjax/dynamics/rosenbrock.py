@@ -631,15 +631,17 @@ def _diagonal_plus_low_rank_inverse(matrix, diagonal, columns, left_inverse):
 
 @jax.custom_jvp
 def _gauss_jordan_inverse(matrix):
-    """The inverse of a small matrix by Gauss-Jordan elimination on ``[A | I]`` with
-    partial pivoting, one fused rank-one update per column (a LAPACK inverse is several
-    slow library calls at this size; Golub & Van Loan, *Matrix Computations*, 4th ed.,
-    2013, Sec. 3.4).
+    """The inverse of a small matrix by Gauss-Jordan elimination in place with partial
+    pivoting, one fused rank-one update per column (a LAPACK inverse is several slow
+    library calls at this size; Golub & Van Loan, *Matrix Computations*, 4th ed., 2013,
+    Sec. 3.4; Press et al., *Numerical Recipes*, 3rd ed., 2007, Sec. 2.1).
 
     Rows are not exchanged: column k eliminates with the largest remaining entry of its
-    column, in whichever row it sits, and that row is marked used; the rows of the
-    inverse are gathered in pivot order at the end. Pure data flow (no branch), so it
-    compiles into the solver's step as it is under ``jit``, ``vmap`` and ``grad``.
+    column, in whichever row it sits, and that row is marked used. In place, column k
+    then holds the inverse's column of that pivot row, so the result is the work matrix
+    with its rows gathered in pivot order and its columns put back in the order of the
+    pivot rows (:func:`_eliminate`). Pure data flow (no branch, no sort, no scatter), so
+    it compiles into the solver's step as it is under ``jit``, ``vmap`` and ``grad``.
 
     Its derivative is the inverse's own, ``d(A^-1) = -A^-1 dA A^-1`` (two products,
     :func:`_inverse_jvp`), not the elimination's: forward mode then costs two products
@@ -657,23 +659,40 @@ def _inverse_jvp(primals, tangents):
 
 
 def _eliminate(matrix):
-    """Gauss-Jordan with partial pivoting (:func:`_gauss_jordan_inverse`)."""
+    """Gauss-Jordan in place with partial pivoting (:func:`_gauss_jordan_inverse`).
+
+    Step k with pivot row p, ``c`` the column k and ``r`` row p divided by its pivot
+    after column k was set to the unit vector e_p: ``work <- work - c' r^T``, with
+    ``c' = c`` except ``c'_p = c_p - 1``, leaves row p equal to r (the pivot row
+    normalised, the pivot's own entry ``1 / c_p``) and every other row i with column k
+    equal to ``-c_i / c_p``: the usual in-place update (Press et al., Sec. 2.1) as one
+    rank-one update. The same arithmetic as on ``[A | I]`` (the identity column of row p
+    is still e_p when column k is eliminated), on half the columns. After the n steps,
+    row p_k of the work matrix is row k of the inverse of the row-permuted matrix
+    ``A[p]``, which is ``A^-1[:, p]``: so ``A^-1 = work[p][:, q]`` with q the inverse
+    permutation of p (``q[p_k] = k``), found by comparisons (a sort would keep XLA from
+    compiling the solver's loop as one kernel).
+    """
     n = matrix.shape[-1]
     rows = jnp.arange(n)
-    work = jnp.concatenate([matrix, jnp.eye(n, dtype=matrix.dtype)], axis=1)
+    columns = np.arange(n)
+    work = matrix
     unused = jnp.ones(n, dtype=bool)
     pivots = []
     for k in range(n):
         column = work[:, k]
         pivot_row = jnp.argmax(jnp.where(unused, jnp.abs(column), -1.0))
-        row = jax.lax.dynamic_index_in_dim(work, pivot_row, axis=0, keepdims=False)
-        row = row / row[k]
         is_pivot = rows == pivot_row
-        # every other row loses column k; the pivot row becomes the normalised row
+        work = jnp.where(columns == k, is_pivot[:, None].astype(work.dtype), work)
+        row = jax.lax.dynamic_index_in_dim(work, pivot_row, axis=0, keepdims=False)
+        row = row / column[pivot_row]
         work = work - jnp.outer(jnp.where(is_pivot, column - 1.0, column), row)
         unused = unused & ~is_pivot
         pivots.append(pivot_row)
-    return work[jnp.stack(pivots), n:]
+    pivots = jnp.stack(pivots)
+    inverse_order = jnp.sum(jnp.where(pivots[:, None] == rows[None, :], rows[:, None], 0),
+                            axis=0)
+    return jnp.take(work[pivots], inverse_order, axis=1)
 
 
 def _take(x, index, axis):

@@ -23,7 +23,7 @@ from rotorjax.dynamics.rosenbrock import (
     Rodas4,
     Rodas5P,
 )
-from rotorjax.dynamics.system import OMEGA_REF
+from rotorjax.dynamics.system import OMEGA_REF, check_product_patterns
 from rotorjax.model.floating_ring import check_contact
 
 IMPLICIT_SOLVERS = {
@@ -156,6 +156,7 @@ def solve_window(system, profile, y0, t0, t1, ts, settings: SolverSettings | Non
     """
     settings = SolverSettings() if settings is None else settings
     _check_sample_times(t0, t1, ts)
+    check_product_patterns(system)
     adjoint = dfx.RecursiveCheckpointAdjoint() if adjoint is None else adjoint
     times = (jnp.asarray(t, dtype=float) for t in (t0, t1, ts))
     dt0 = None if dt0 is None else jnp.asarray(dt0, dtype=float)

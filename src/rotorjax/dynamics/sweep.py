@@ -47,7 +47,7 @@ from rotorjax.dynamics.runup import (
 )
 from rotorjax.dynamics.solve import SolverSettings, solve_window
 from rotorjax.dynamics.speed import AbstractSpeedProfile, LinearRamp
-from rotorjax.dynamics.system import build_system
+from rotorjax.dynamics.system import build_system, with_product_patterns
 from rotorjax.model.parameter_paths import check_values, set_parameters
 
 
@@ -66,8 +66,9 @@ def batched_systems(model, paths, values, coupling: Coupling | str = Coupling.RI
     ``housings`` (coupled): the members' reduced housings stacked on a member axis
     (:func:`stack_housings`); member ``i`` runs with housing ``i`` in place of the
     model's."""
-    return _build_batch(model, tuple(paths), jnp.asarray(values, dtype=float),
-                        Coupling.parse(coupling).dynamics, housings)
+    systems = _build_batch(model, tuple(paths), jnp.asarray(values, dtype=float),
+                           Coupling.parse(coupling).dynamics, housings)
+    return with_product_patterns(systems)  # the members' union, as one build finds them
 
 
 @eqx.filter_jit

@@ -30,6 +30,9 @@ unbalance mass times its acceleration, rotorjax.model.disk, expanded with the an
 sums of ``a``).
 """
 
+import dataclasses
+from typing import NamedTuple
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -39,6 +42,7 @@ from jaxtyping import Array, Float
 
 from rotorjax.dynamics.coupling import Coupling
 from rotorjax.dynamics.film_bank import KERNEL_INPUTS, KERNEL_OUTPUTS, FilmBank
+from rotorjax.dynamics.row_blocks import RowBlocks, nonzero_pattern, runs, take_runs
 from rotorjax.dynamics.state import StateLayout
 from rotorjax.reduction.craig_bampton import craig_bampton
 
@@ -71,6 +75,31 @@ def unbalance_coefficients(omega, domega, angle):
     """
     c, s = jnp.cos(angle), jnp.sin(angle)
     return jnp.stack([omega**2 * c + domega * s, omega**2 * s - domega * c])
+
+
+class ProductPatterns(NamedTuple):
+    """Zero patterns of the folded matrices a step multiplies with
+    (:mod:`rotorjax.dynamics.row_blocks`; static): ``stacked``, of the stacked products
+    matrix (:meth:`RunUpSystem._state_products`); ``outputs``, of ``Q`` (the film outputs'
+    rates); ``input_columns``, the state columns that ``P`` uses (the film inputs);
+    ``output_columns``, the film outputs that ``Q`` uses. The Jacobian's film term
+    ``Q blockdiag(dG/dZ) P`` is formed over those columns only."""
+
+    stacked: RowBlocks
+    outputs: RowBlocks
+    input_columns: tuple[int, ...]
+    output_columns: tuple[int, ...]
+
+
+class PreparedProducts(eqx.Module):
+    """The loop-invariant blocks of a solve's products (:meth:`RunUpSystem.prepared`):
+    the :class:`ProductPatterns` blocks of the stacked matrix and of ``Q``, ``P`` on its
+    input columns and the force rows of ``Q`` on its output columns."""
+
+    stacked: tuple
+    outputs: tuple
+    inputs_used: Float[Array, "nf6 c"]
+    force_outputs_used: Float[Array, "m k"]
 
 
 class RunUpSystem(eqx.Module):
@@ -116,9 +145,13 @@ class RunUpSystem(eqx.Module):
     kernel_output_map: Float[Array, "N nf4"] | None = None  # Q
     constant_forcing: Float[Array, " N"] | None = None  # F_0
     unbalance_forcing: Float[Array, "N 2"] | None = None  # F_u
-    state_products: Float[Array, "m N"] | None = None
-    """The rows of ``A_0`` (force rows), ``A_1`` and ``A_2`` (speed rows) and ``P`` stacked
-    (:meth:`_state_products`), filled by :meth:`prepared` for a solve."""
+    prepared_products: "PreparedProducts | None" = None
+    """The blocks of the matrices a step multiplies with (:class:`PreparedProducts`),
+    filled by :meth:`prepared` for a solve."""
+    product_patterns: "ProductPatterns | None" = eqx.field(static=True, default=None)
+    """The zero patterns of those matrices (:class:`ProductPatterns`), found by
+    :func:`with_product_patterns` where the matrices are concrete (``build_system``);
+    None: dense products."""
 
     # -- state -> physical quantities ---------------------------------------------
     def physical(self, x):
@@ -277,36 +310,60 @@ class RunUpSystem(eqx.Module):
         return (film_inputs + self.kernel_input_speed * omega).reshape(-1, KERNEL_INPUTS)
 
     def _state_products(self, x, omega):
-        """``((A_0 x, A_1 x, A_2 x), Z)`` from one matrix-vector product over the rows that
-        can be nonzero: ``A_0`` on the force rows (its kinematic rows are exactly
+        """``((A_0 x, A_1 x, A_2 x), Z)`` from one product over the rows that can be
+        nonzero: ``A_0`` on the force rows (its kinematic rows are exactly
         ``omega_ref x_v``, taken as that), ``A_1`` and ``A_2`` on the speed rows only
-        (:meth:`_speed_rows`, :meth:`_force_rows`). A compiled step costs per operation,
-        and the stacked matrix is loop-invariant, so XLA builds it once outside the
-        solver's loop."""
+        (:meth:`_speed_rows`, :meth:`_force_rows`), by the blocks of its zero pattern
+        (:class:`ProductPatterns`). A compiled step costs per operation and per
+        multiply-add, and the blocks are loop-invariant: :meth:`prepared` forms them once,
+        outside the solver's loop."""
         speed, force = self._speed_rows(), self._force_rows()
         z_index, v_index = self.layout.kinematic_pairs()
-        stacked = self._stacked_products() if self.state_products is None else self.state_products
-        products = stacked @ x
+        products = self._patterns().stacked.matvec(self._products().stacked, x)
         m, k = force.size, speed.stop - speed.start
-        kinematic = OMEGA_REF * _take_rows(x, np.asarray(v_index))
+        kinematic = OMEGA_REF * take_runs(x, np.asarray(v_index))
         back = np.argsort(np.concatenate([force, np.asarray(z_index, dtype=int)]))
-        a0x = _take_rows(jnp.concatenate([products[:m], kinematic]), back)
+        a0x = take_runs(jnp.concatenate([products[:m], kinematic]), back)
         linear = (a0x, products[m:m + k], products[m + k:m + 2 * k])
         return linear, self._kernel_inputs(products[m + 2 * k:], omega)
 
     def _stacked_products(self):
         """The matrix of :meth:`_state_products`: rows of ``A_0``, ``A_1``, ``A_2`` and ``P``."""
         speed, force, A = self._speed_rows(), self._force_rows(), self.linear_matrices
-        return jnp.concatenate([_take_rows(A[0], force), A[1, speed], A[2, speed],
+        return jnp.concatenate([take_runs(A[0], force), A[1, speed], A[2, speed],
                                 self.kernel_input_map])
 
+    def _patterns(self):
+        """The :class:`ProductPatterns` of this system, dense where none was found."""
+        if self.product_patterns is not None:
+            return self.product_patterns
+        n, inputs = self.layout.size, self.kernel_input_map.shape[0]
+        speed = self._speed_rows()
+        rows = self._force_rows().size + 2 * (speed.stop - speed.start) + inputs
+        outputs = self.kernel_output_map.shape[1]
+        return ProductPatterns(RowBlocks.dense((rows, n)), RowBlocks.dense((n, outputs)),
+                               tuple(range(n)), tuple(range(outputs)))
+
+    def _products(self):
+        """The :class:`PreparedProducts` (formed here where :meth:`prepared` has not)."""
+        if self.prepared_products is not None:
+            return self.prepared_products
+        patterns = self._patterns()
+        Q = self.kernel_output_map
+        return PreparedProducts(
+            stacked=patterns.stacked.blocks(self._stacked_products()),
+            outputs=patterns.outputs.blocks(Q),
+            inputs_used=take_runs(self.kernel_input_map, patterns.input_columns, axis=1),
+            force_outputs_used=take_runs(take_runs(Q, self._force_rows()),
+                                         patterns.output_columns, axis=1))
+
     def prepared(self):
-        """This system with its loop-invariant products matrix formed (``state_products``),
-        for a solve: the same field, but the stacking happens once, outside the step loop.
-        Under reverse mode each stage of each step then adds one cotangent to that
-        matrix, where it added a padded cotangent to each matrix it was stacked from
-        (measured: docs/gradients.md, "Costs")."""
-        return eqx.tree_at(lambda s: s.state_products, self, self._stacked_products(),
+        """This system with its loop-invariant product blocks formed
+        (``prepared_products``), for a solve: the same field, but the stacking and the
+        blocks happen once, outside the step loop. Under reverse mode each stage of each
+        step then adds one cotangent to those blocks, where it added a padded cotangent
+        to each matrix they were taken from (measured: docs/gradients.md, "Costs")."""
+        return eqx.tree_at(lambda s: s.prepared_products, self, self._products(),
                            is_leaf=lambda leaf: leaf is None)
 
     def housing_structure(self):
@@ -326,7 +383,11 @@ class RunUpSystem(eqx.Module):
         drive = self._drive(t, profile)
         linear, Z = self._state_products(x, drive[0])
         outputs = self.film_bank.outputs(Z)
-        return self._affine(drive, linear) + self.kernel_output_map @ outputs.reshape(-1)
+        return self._affine(drive, linear) + self._output_product(outputs.reshape(-1))
+
+    def _output_product(self, kernel_outputs):
+        """``Q @ kernel_outputs`` by the blocks of Q's zero pattern."""
+        return self._patterns().outputs.matvec(self._products().outputs, kernel_outputs)
 
     def linearise(self, t, x, profile):
         """``(f, df/dx, df/dt)`` at (t, x): the right-hand side, its Jacobian and its time
@@ -340,19 +401,23 @@ class RunUpSystem(eqx.Module):
         (omega, domega, _), (omega_rate, domega_rate, unbalance_rate) = drive, drive_rate
         linear, Z = self._state_products(x, omega)
         outputs, slopes = self.film_bank.outputs_and_slopes(Z)
-        Q, P, A = self.kernel_output_map, self.kernel_input_map, self.linear_matrices
+        A, patterns, products = self.linear_matrices, self._patterns(), self._products()
         n, n_films = x.shape[-1], slopes.shape[0]
         speed, force = self._speed_rows(), self._force_rows()
-        # Q blockdiag(dG/dZ) P on the force rows: blockdiag(dG/dZ) P as one batched product
-        # over the films, then one product with those rows of Q.
-        GP = jnp.einsum("fok,fkn->fon", slopes, P.reshape(n_films, KERNEL_INPUTS, n))
-        QGP = _take_rows(Q, force) @ GP.reshape(-1, n)
+        # Q blockdiag(dG/dZ) P on the force rows, over the state columns P uses and the
+        # film outputs Q uses: blockdiag(dG/dZ) P as one batched product over the films,
+        # then one product with those rows and columns of Q.
+        columns = patterns.input_columns
+        GP = jnp.einsum("fok,fkn->fon", slopes,
+                        products.inputs_used.reshape(n_films, KERNEL_INPUTS, len(columns)))
+        QGP = products.force_outputs_used @ take_runs(GP.reshape(-1, len(columns)),
+                                                      patterns.output_columns)
         Gp = jnp.einsum("fok,fk->fo", slopes,
                         self.kernel_input_speed.reshape(n_films, KERNEL_INPUTS))
-        f = self._affine(drive, linear) + Q @ outputs.reshape(-1)
+        f = self._affine(drive, linear) + self._output_product(outputs.reshape(-1))
         jacobian = _add_rows(_add_rows(A[0], speed, domega * A[1, speed] + omega * A[2, speed]),
-                             force, QGP)
-        dfdt = (_add_rows(omega_rate * (Q @ Gp.reshape(-1)), speed,
+                             force, _spread_columns(QGP, columns, n))
+        dfdt = (_add_rows(omega_rate * self._output_product(Gp.reshape(-1)), speed,
                           domega_rate * linear[1] + omega_rate * linear[2])
                 + self.unbalance_forcing @ unbalance_rate)
         return f, jacobian, dfdt
@@ -386,32 +451,82 @@ class RunUpSystem(eqx.Module):
         return jnp.zeros(self.layout.size)
 
 
-def _runs(index):
-    """The static ``index`` (a slice or indices) as ``(start, stop)`` runs of consecutive
-    indices, in its order."""
-    if isinstance(index, slice):
-        return [(index.start, index.stop)]
-    index = np.asarray(index)
-    breaks = np.flatnonzero(np.diff(index) != 1) + 1
-    return [(int(run[0]), int(run[-1]) + 1) for run in np.split(index, breaks)]
-
-
-def _take_rows(x, index):
-    """Rows ``index`` (static) of ``x`` as slices of its runs of consecutive indices (one
-    fused copy where a gather would be a separate operation)."""
-    pieces = [x[a:b] for a, b in _runs(index)]
-    return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces)
-
-
 def _add_rows(x, index, values):
     """``x`` with ``values`` added to its rows ``index`` (static, sorted): one fused
     concatenation of row slices, where ``x.at[index].add`` would be a scatter."""
     pieces, start, taken = [], 0, 0
-    for a, b in _runs(index):
+    for a, b in runs(index):
         pieces += [x[start:a], x[a:b] + values[taken:taken + b - a]]
         start, taken = b, taken + b - a
     pieces.append(x[start:])
     return jnp.concatenate(pieces)
+
+
+def _spread_columns(values, columns, n):
+    """The ``(m, n)`` matrix with ``values`` in its static sorted ``columns`` and zeros
+    elsewhere, as one concatenation of column pieces (no scatter)."""
+    if len(columns) == n:
+        return values
+    pieces, start, taken = [], 0, 0
+    for a, b in runs(columns):
+        if a > start:
+            pieces.append(jnp.zeros((values.shape[0], a - start), values.dtype))
+        pieces.append(values[:, taken:taken + b - a])
+        start, taken = b, taken + b - a
+    if n > start:
+        pieces.append(jnp.zeros((values.shape[0], n - start), values.dtype))
+    return jnp.concatenate(pieces, axis=1)
+
+
+def with_product_patterns(system):
+    """``system`` (one, or a batch with the member axis first) with the zero patterns of
+    its folded matrices (:class:`ProductPatterns`; for a batch their union over the
+    members), so that a solve multiplies by their blocks only. Where the matrices are
+    not concrete (a build under ``jit``, ``vmap`` or ``grad``) ``system`` is returned as
+    it is: dense products."""
+    leaves = (system.linear_matrices, system.kernel_input_map, system.kernel_output_map)
+    if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+        return system
+    return dataclasses.replace(system, product_patterns=_patterns_of(system))
+
+
+def _patterns_of(system):
+    """The :class:`ProductPatterns` of the (concrete, possibly batched) folded matrices."""
+    stacked, Q, input_columns, output_columns = _nonzeros(system)
+    return ProductPatterns(RowBlocks.of(stacked), RowBlocks.of(Q), input_columns,
+                           output_columns)
+
+
+def _nonzeros(system):
+    """``(stacked, Q, input columns, output columns)``: where the stacked products matrix
+    and ``Q`` are nonzero (united over a batch's members), the state columns ``P`` uses
+    and the film outputs the force rows of ``Q`` use."""
+    speed, force = system._speed_rows(), system._force_rows()
+    n = system.layout.size
+    A = (np.asarray(system.linear_matrices) != 0).reshape(-1, 3, n, n).any(axis=0)
+    P = nonzero_pattern(system.kernel_input_map)
+    Q = nonzero_pattern(system.kernel_output_map)
+    stacked = np.concatenate([A[0][force], A[1][speed], A[2][speed], P])
+    return (stacked, Q, tuple(int(c) for c in np.flatnonzero(P.any(axis=0))),
+            tuple(int(c) for c in np.flatnonzero(Q[force].any(axis=0))))
+
+
+def check_product_patterns(system):
+    """Raise ``ValueError`` where ``system``'s matrices (concrete) have a nonzero entry
+    outside the zero patterns it carries (matrices changed after the build); nothing to
+    check without patterns or under a transform."""
+    patterns = system.product_patterns
+    leaves = (system.linear_matrices, system.kernel_input_map, system.kernel_output_map)
+    if patterns is None or any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+        return
+    stacked, Q, input_columns, output_columns = _nonzeros(system)
+    if not (patterns.stacked.covers(stacked) and patterns.outputs.covers(Q)
+            and set(input_columns) <= set(patterns.input_columns)
+            and set(output_columns) <= set(patterns.output_columns)):
+        raise ValueError(
+            "RunUpSystem: its matrices have nonzero entries outside the zero patterns found "
+            "when it was built (changed afterwards?); build it again, or apply "
+            "rotorjax.dynamics.system.with_product_patterns to the changed system")
 
 
 def _coordinate_scale(T, dof_names, length_scale):
@@ -460,7 +575,7 @@ def build_system(model, coupling: Coupling | str = Coupling.RIGID) -> RunUpSyste
         raise ValueError("coupling='coupled' needs a model with a housing")
     floats_traced = jax.tree_util.tree_map(
         lambda leaf: jnp.asarray(leaf, dtype=float) if isinstance(leaf, float) else leaf, model)
-    return _build_system(floats_traced, coupling)
+    return with_product_patterns(_build_system(floats_traced, coupling))
 
 
 @eqx.filter_jit
