@@ -59,6 +59,8 @@ import numpy as np
 from diffrax._term import WrapTerm  # the direction wrapper diffeqsolve puts around terms
 from jax.flatten_util import ravel_pytree
 
+from rotorjax.dynamics.row_blocks import take_runs
+
 
 @dataclasses.dataclass(frozen=True)
 class RosenbrockTableau:
@@ -352,8 +354,8 @@ def _schur_complement(h_jac, h, gamma, z_index, v_index, rate):
     v_in_other = np.searchsorted(other, v_index)
     if not np.array_equal(other[v_in_other], v_index):
         raise ValueError("LinearisedODETerm.kinematics: v_index must not overlap z_index")
-    hj_o = _take(h_jac, other, axis=0)
-    hj_oo, hj_oz = _take(hj_o, other, axis=1), _take(hj_o, z_index, axis=1)
+    hj_o = take_runs(h_jac, other, axis=0)
+    hj_oo, hj_oz = take_runs(hj_o, other, axis=1), take_runs(hj_o, z_index, axis=1)
     coupling = gamma * h * rate
     # E puts column j of hJ_oz at column v_j.
     schur = _add_columns(jnp.eye(other.size, dtype=h_jac.dtype) / gamma - hj_oo, v_in_other,
@@ -436,10 +438,11 @@ def _kinematic_rows_factors(h_jac, h, gamma, z_index, v_index, rate, invert):
     def apply(factors, rhs):
         rows_o, coupling = factors
         u_o = rows_o @ rhs
-        u_z = gamma * _take(rhs, z_index, axis=0) + coupling * _take(u_o, v_in_other, axis=0)
-        return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
+        u_z = (gamma * take_runs(rhs, z_index, axis=0)
+               + coupling * take_runs(u_o, v_in_other, axis=0))
+        return take_runs(jnp.concatenate([u_o, u_z]), back, axis=0)
 
-    return (_take(ordered, back, axis=1), coupling), apply
+    return (take_runs(ordered, back, axis=1), coupling), apply
 
 
 def _kinematic_lu_factors(h_jac, h, gamma, z_index, v_index, rate):
@@ -452,10 +455,10 @@ def _kinematic_lu_factors(h_jac, h, gamma, z_index, v_index, rate):
 
     def apply(factors, rhs):
         lu_and_pivots, hj_oz, coupling = factors
-        r_z, r_o = _take(rhs, z_index, axis=0), _take(rhs, other, axis=0)
+        r_z, r_o = take_runs(rhs, z_index, axis=0), take_runs(rhs, other, axis=0)
         u_o = jsl.lu_solve(lu_and_pivots, r_o + gamma * (hj_oz @ r_z))
-        u_z = gamma * r_z + coupling * _take(u_o, v_in_other, axis=0)
-        return _take(jnp.concatenate([u_o, u_z]), back, axis=0)
+        u_z = gamma * r_z + coupling * take_runs(u_o, v_in_other, axis=0)
+        return take_runs(jnp.concatenate([u_o, u_z]), back, axis=0)
 
     return (jsl.lu_factor(schur), hj_oz, coupling), apply
 
@@ -542,7 +545,7 @@ def _solve_of_w(apply, z_index, v_index):
             along_v[z_index] = v_index
             kinematic = np.zeros(h_jac.shape[-1], dtype=bool)
             kinematic[z_index] = True
-            dm_u = jnp.where(kinematic, (rate * dh + h * drate) * _take(u, along_v, axis=0),
+            dm_u = jnp.where(kinematic, (rate * dh + h * drate) * take_runs(u, along_v, axis=0),
                              dm_u)
         return u, apply(factors, drhs + dm_u)
 
@@ -589,9 +592,9 @@ def _block_inverse(matrix, first, invert_first=None):
     n = matrix.shape[-1]
     first = np.asarray(first)
     rest = np.setdiff1d(np.arange(n), first)
-    rows_a, rows_d = _take(matrix, first, axis=0), _take(matrix, rest, axis=0)
-    m_aa, m_ad = _take(rows_a, first, axis=1), _take(rows_a, rest, axis=1)
-    m_da, m_dd = _take(rows_d, first, axis=1), _take(rows_d, rest, axis=1)
+    rows_a, rows_d = take_runs(matrix, first, axis=0), take_runs(matrix, rest, axis=0)
+    m_aa, m_ad = take_runs(rows_a, first, axis=1), take_runs(rows_a, rest, axis=1)
+    m_da, m_dd = take_runs(rows_d, first, axis=1), take_runs(rows_d, rest, axis=1)
     a_inverse = (_gauss_jordan_inverse if invert_first is None else invert_first)(m_aa)
     a_inverse_b = a_inverse @ m_ad
     c_a_inverse = m_da @ a_inverse
@@ -602,7 +605,7 @@ def _block_inverse(matrix, first, invert_first=None):
     ordered = jnp.concatenate([jnp.concatenate([x_aa, x_ad], axis=1),
                                jnp.concatenate([x_da, t_inverse], axis=1)], axis=0)
     back = np.argsort(np.concatenate([first, rest]))
-    return _take(_take(ordered, back, axis=0), back, axis=1)
+    return take_runs(take_runs(ordered, back, axis=0), back, axis=1)
 
 
 def _diagonal_plus_low_rank_inverse(matrix, diagonal, columns, left_inverse):
@@ -693,16 +696,6 @@ def _eliminate(matrix):
     inverse_order = jnp.sum(jnp.where(pivots[:, None] == rows[None, :], rows[:, None], 0),
                             axis=0)
     return jnp.take(work[pivots], inverse_order, axis=1)
-
-
-def _take(x, index, axis):
-    """``x`` at the static ``index`` along ``axis``, as slices of its contiguous runs (one
-    fused copy where a gather would be a separate, slower operation)."""
-    index = np.asarray(index)
-    breaks = np.flatnonzero(np.diff(index) != 1) + 1
-    runs = np.split(index, breaks)
-    pieces = [jax.lax.slice_in_dim(x, int(run[0]), int(run[-1]) + 1, axis=axis) for run in runs]
-    return pieces[0] if len(pieces) == 1 else jnp.concatenate(pieces, axis=axis)
 
 
 def _combination(coefficients, vectors, start=None):

@@ -484,10 +484,15 @@ def with_product_patterns(system):
     members), so that a solve multiplies by their blocks only. Where the matrices are
     not concrete (a build under ``jit``, ``vmap`` or ``grad``) ``system`` is returned as
     it is: dense products."""
-    leaves = (system.linear_matrices, system.kernel_input_map, system.kernel_output_map)
-    if any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+    if not _concrete(system):
         return system
     return dataclasses.replace(system, product_patterns=_patterns_of(system))
+
+
+def _concrete(system):
+    """Whether the folded matrices of ``system`` are concrete (not traced)."""
+    leaves = (system.linear_matrices, system.kernel_input_map, system.kernel_output_map)
+    return not any(isinstance(leaf, jax.core.Tracer) for leaf in leaves)
 
 
 def _patterns_of(system):
@@ -516,8 +521,7 @@ def check_product_patterns(system):
     outside the zero patterns it carries (matrices changed after the build); nothing to
     check without patterns or under a transform."""
     patterns = system.product_patterns
-    leaves = (system.linear_matrices, system.kernel_input_map, system.kernel_output_map)
-    if patterns is None or any(isinstance(leaf, jax.core.Tracer) for leaf in leaves):
+    if patterns is None or not _concrete(system):
         return
     stacked, Q, input_columns, output_columns = _nonzeros(system)
     if not (patterns.stacked.covers(stacked) and patterns.outputs.covers(Q)
