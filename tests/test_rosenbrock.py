@@ -372,7 +372,7 @@ def test_unrolled_and_scanned_stages_give_the_same_steps():
             args=1000.0, stepsize_controller=dfx.PIDController(rtol=1e-7, atol=1e-9),
             saveat=dfx.SaveAt(t1=True), max_steps=100_000)
 
-    unrolled, scanned = solve(Rodas5P()), solve(Rodas5P(unroll_stages=False))
+    unrolled, scanned = solve(Rodas5P(unroll_stages=True)), solve(Rodas5P())
     assert int(unrolled.stats["num_steps"]) == int(scanned.stats["num_steps"])
     np.testing.assert_allclose(unrolled.ys, scanned.ys, rtol=1e-10)
 

@@ -733,13 +733,14 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
     reverse-mode differentiation. The state may be any pytree of float arrays; it is
     flattened for the dense Jacobian, which suits systems of up to a few hundred states.
     The Jacobian must be exact (the order conditions assume it): it is taken by
-    ``jax.jacfwd`` of the vector field.
+    ``jax.jacfwd`` of the vector field. ``unroll_stages=True`` writes the stages out
+    instead of scanning over them (longer compiles; docs/numerics.md, "Solvers").
     """
 
     term_structure: ClassVar = dfx.ODETerm
     interpolation_cls: ClassVar = RosenbrockInterpolation
     tableau: ClassVar[RosenbrockTableau]
-    unroll_stages: bool = eqx.field(static=True, default=True)
+    unroll_stages: bool = eqx.field(static=True, default=False)
 
     def order(self, terms):
         del terms
@@ -811,8 +812,9 @@ class AbstractRosenbrock(dfx.AbstractAdaptiveSolver):
         return increments
 
     def _scanned_stages(self, increment, t0, dt, y0_flat, h2_dfdt, solve_w, first):
-        """The stages u_2 .. u_s in one ``lax.scan`` (one copy of the vector field in the
-        compiled step: shorter compiles, slower steps)."""
+        """The stages u_2 .. u_s in one ``lax.scan`` over the tableau's rows: one copy of
+        the vector field in the compiled step (the default; the window solve compiles in
+        about 60 % of the time, each step a few per cent slower: docs/numerics.md)."""
         tableau, dtype = self.tableau, y0_flat.dtype
 
         def stage(increments, coefficients):
