@@ -22,6 +22,7 @@ Run: ``python benchmarks/gradients.py`` (``--help`` for the window and speed).
 """
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -31,7 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import rotorjax as rj
-from rotorjax.analysis.window_quantity import GRADIENT_PARAMETERS
+from rotorjax.analysis.window_quantity import GRADIENT_PARAMETERS, GRADIENT_SETTINGS
 from rotorjax.presets import passenger_car
 
 
@@ -66,14 +67,20 @@ def main():
                         help="also time reverse mode with this many checkpoints (diffrax "
                              "RecursiveCheckpointAdjoint; default: its own, about "
                              "sqrt(2 max_steps))")
+    parser.add_argument("--unrolled", action="store_true",
+                        help="also time value, reverse and forward with the Rosenbrock "
+                             "stages written out (Rodas5P(unroll_stages=True)), in the "
+                             "same rounds")
     args = parser.parse_args()
 
     model = passenger_car()
+    unrolled = dataclasses.replace(GRADIENT_SETTINGS, solver=rj.Rodas5P(unroll_stages=True))
 
-    def quantity(x, adjoint="reverse"):
+    def quantity(x, adjoint="reverse", settings=None):
         value = rj.window_quantity(scaled(model, x), args.quantity, speed_hz=args.speed,
                                    t_start=0.5 * args.t_end, t_end=args.t_end,
-                                   n_samples=args.samples, adjoint=adjoint)
+                                   n_samples=args.samples, adjoint=adjoint,
+                                   settings=settings)
         return value / 1e-6 if args.quantity == "orbit_amplitude" else value
 
     def forward(x):
@@ -92,6 +99,12 @@ def main():
         adjoint = dfx.RecursiveCheckpointAdjoint(checkpoints=args.checkpoints)
         programs[f"reverse c{args.checkpoints}"] = jax.jit(jax.grad(
             lambda x: quantity(x, adjoint)))
+    if args.unrolled:
+        programs["value unrolled"] = jax.jit(lambda x: quantity(x, settings=unrolled))
+        programs["reverse unrolled"] = jax.jit(jax.grad(
+            lambda x: quantity(x, settings=unrolled)))
+        programs[f"forward x{n} unrolled"] = jax.jit(jax.jacfwd(
+            lambda x: quantity(x, "forward", unrolled)))
     print(f"passenger-car preset, {args.quantity} over ({0.5 * args.t_end}, {args.t_end}] s "
           f"at {args.speed} Hz, {args.samples} samples; load average {os.getloadavg()}")
     outputs, compile_s, runs = compile_and_time(programs, x0, args.repeat)
@@ -105,7 +118,7 @@ def main():
     print(f"reverse / value      {results['reverse'][1] / base:6.2f}  (goal <= 3)")
     print(f"forward x1 / value   {results['forward x1'][1] / base:6.2f}  (goal <= 1.5)")
     for name in programs:
-        if name.startswith("reverse c"):
+        if name.startswith("reverse c") or name.endswith("unrolled"):
             print(f"{name} / value  {results[name][1] / base:6.2f}")
     print(f"forward x{n} / value   {results[f'forward x{n}'][1] / base:6.2f}  "
           f"({results[f'forward x{n}'][1] / base / n:.2f} per parameter)")
