@@ -1,7 +1,10 @@
 """Sub 1 / 2 / 3 classification of synthetic run-ups with known whirl content."""
 
+import warnings
+
 import numpy as np
 import pytest
+import xarray as xr
 from runup_synthetic import Whirl, synthetic_runup
 
 import rotorjax  # noqa: F401  (float64)
@@ -148,3 +151,15 @@ def test_accepts_a_saved_and_loaded_runup_result(tmp_path):
     np.testing.assert_array_equal(loaded.present, direct.present)
     with pytest.raises(ValueError, match="data"):
         classify_subsynchronous({"time": [0.0]})
+
+
+def test_a_rotor_at_rest_has_no_regime_and_no_numerical_warning():
+    """No motion at all (journals, rings and shells at the origin): every band's journal
+    sum is zero, and the classification neither divides by it nor reports a whirl."""
+    data = synthetic_runup(unbalance=0.0, noise=0.0)
+    for name in ("journal_disp", "ring_disp", "probe_disp"):
+        data[name] = xr.zeros_like(data[name])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        result = classify_subsynchronous(data)
+    assert not result.present.any() and result.sub1_onset_hz is None

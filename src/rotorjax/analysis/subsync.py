@@ -187,7 +187,9 @@ def _classify_band(journal, inner, outer, band, threshold) -> BandClassification
     phase_deg = np.degrees(np.abs(np.angle(compressor * np.conj(turbine))))
     # the same tone in every channel: undo the scalloping loss found on the journal peak
     summed_at_peak = _at_bin(summed, index)
-    gain = np.where(summed_at_peak > 0, np.asarray(peak.amplitude) / summed_at_peak, 1.0)
+    summed_at_peak = np.asarray(summed_at_peak, dtype=float)
+    gain = np.divide(np.asarray(peak.amplitude, dtype=float), summed_at_peak,
+                     out=np.ones_like(summed_at_peak), where=summed_at_peak > 0)
     inner_amp = np.stack([gain * np.abs(_at_bin(w.coefficients, index)) for w in inner])
     outer_amp = np.stack([gain * np.abs(_at_bin(w.coefficients, index)) for w in outer])
     inner_film = inner_amp.sum(axis=0) > outer_amp.sum(axis=0)

@@ -58,8 +58,7 @@ def plot_stability_map(stability, target=None):
     speed = stability["speed_hz"].values
 
     def draw(ax):
-        cmap = ListedColormap(_COLOURS)
-        cmap.set_bad("0.8")
+        cmap = ListedColormap(_COLOURS).with_extremes(bad="0.8")
         norm = BoundaryNorm(np.arange(-0.5, len(_COLOURS)), cmap.N)
         if speed.size:
             ax.pcolormesh(speed, np.arange(len(order)), np.ma.masked_invalid(codes), cmap=cmap,

@@ -50,8 +50,10 @@ def plot_top(
         )
         for order in orders:
             ax.plot(order * speed, speed, "r--", lw=0.8, label=f"{order:g}x")
-        ax.set_xlim(freq[0], freq[-1])
-        ax.set_ylim(speed.min(), speed.max())
+        if np.size(freq) > 1 and freq[-1] > freq[0]:  # one bin: matplotlib picks
+            ax.set_xlim(freq[0], freq[-1])
+        if speed.size > 1 and speed.max() > speed.min():
+            ax.set_ylim(speed.min(), speed.max())
         ax.set_xlabel("whirl frequency [Hz]")
         ax.set_ylabel("rotor speed [Hz]")
         ax.figure.colorbar(mesh, ax=ax, label=_label(result, ax, unit))
