@@ -266,3 +266,11 @@ def test_plots_write_png_files(tmp_path, runup):
     flat = result.plot_top(None)
     with pytest.raises(ValueError, match="3d"):
         result.plot_3d(flat)
+
+
+@pytest.mark.parametrize("time", [[0.0], [0.5, 0.5]])
+def test_a_record_without_a_time_span_is_refused_by_name(time):
+    """One sample (a run stopped in its first segment) has no ramp rate and no window:
+    a clear error, not a least-squares fit of one point."""
+    with pytest.raises(ValueError, match="time span"):
+        default_window_s(np.asarray(time), np.full(len(time), 100.0))

@@ -17,8 +17,9 @@ def plot_regimes(result, target=None):
                     color=f"C{regime.row}", label=regime.label)
         ax.set_xlabel("rotor speed [Hz]")
         ax.set_ylabel("whirl frequency [Hz]")
-        ax.set_xlim(result.speed_hz.min(), result.speed_hz.max())
-        ax.set_ylim(0, result.speed_hz.max())
+        if result.speed_hz.size > 1 and result.speed_hz.max() > result.speed_hz.min():
+            ax.set_xlim(result.speed_hz.min(), result.speed_hz.max())
+            ax.set_ylim(0, result.speed_hz.max())
         ax.legend(loc="upper left", fontsize="small")
 
     return draw_on(target, draw)

@@ -27,6 +27,9 @@ def default_window_s(time_s: np.ndarray, speed_hz: np.ndarray) -> float:
     speed the cap (:data:`MAX_WINDOW_FRACTION` of the duration) applies.
     """
     time_s = np.asarray(time_s, dtype=float)
+    if time_s.size < 2 or not time_s[-1] > time_s[0]:
+        raise ValueError(f"a waterfall needs samples over a time span; the record has "
+                         f"{time_s.size} sample(s)")
     ramp_rate = abs(np.polyfit(time_s, np.asarray(speed_hz, dtype=float), 1)[0])
     cap = MAX_WINDOW_FRACTION * (time_s[-1] - time_s[0])
     return min(1 / math.sqrt(ramp_rate), cap) if ramp_rate > 0 else cap
