@@ -186,8 +186,7 @@ def _classify_band(journal, inner, outer, band, threshold) -> BandClassification
     compressor, turbine = (_at_bin(w.coefficients, index) for w in journal)
     phase_deg = np.degrees(np.abs(np.angle(compressor * np.conj(turbine))))
     # the same tone in every channel: undo the scalloping loss found on the journal peak
-    summed_at_peak = _at_bin(summed, index)
-    summed_at_peak = np.asarray(summed_at_peak, dtype=float)
+    summed_at_peak = np.asarray(_at_bin(summed, index), dtype=float)
     gain = np.divide(np.asarray(peak.amplitude, dtype=float), summed_at_peak,
                      out=np.ones_like(summed_at_peak), where=summed_at_peak > 0)
     inner_amp = np.stack([gain * np.abs(_at_bin(w.coefficients, index)) for w in inner])

@@ -43,3 +43,11 @@ def draw_on(
     if target is not None:
         fig.savefig(target, dpi=SAVE_DPI)
     return ax
+
+
+def set_span(set_limits: Callable, low, high) -> None:
+    """``set_limits(low, high)`` (e.g. ``ax.set_xlim``) where the data span a range;
+    otherwise (one sample, a constant speed) matplotlib keeps its own limits instead of
+    warning about a singular axis."""
+    if high > low:
+        set_limits(low, high)

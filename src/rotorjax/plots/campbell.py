@@ -4,6 +4,8 @@ from pathlib import Path
 
 import numpy as np
 
+from rotorjax.plots._target import set_span
+
 FORWARD_COLOR, BACKWARD_COLOR = "tab:red", "tab:blue"
 
 
@@ -45,8 +47,8 @@ def plot_campbell(result, path_or_ax=None, max_frequency_hz=None):
     handles, labels = ax.get_legend_handles_labels()
     unique = dict(zip(labels, handles))
     ax.legend(unique.values(), unique.keys(), fontsize=8, loc="upper left")
-    ax.set_xlim(speeds.min(), speeds.max())
-    ax.set_ylim(0.0, top)
+    set_span(ax.set_xlim, speeds.min(), speeds.max())
+    set_span(ax.set_ylim, 0.0, top)
     ax.set_xlabel("rotor speed [Hz]")
     ax.set_ylabel("whirl frequency [Hz]")
     ax.set_title("Campbell diagram")

@@ -12,6 +12,7 @@ import numpy as np
 
 from rotorjax.analysis.order_tracks import SYNCHRONOUS
 from rotorjax.analysis.regimes import REGIMES
+from rotorjax.plots._target import set_span
 
 MICRO = 1e6
 LINE_COLOURS = {SYNCHRONOUS: "k", **{r.label: f"C{r.row}" for r in REGIMES}}
@@ -60,7 +61,7 @@ def plot_order_tracks(tracks, target=None, *, waterfall=None, housing_channels=N
         ax.axvline(f, color="w" if waterfall is not None else "0.5", lw=0.7, ls=":")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("rotor speed [Hz]")
-    ax.set_xlim(0.0, 1.1 * float(np.max(tracks.speed_hz)))
+    set_span(ax.set_xlim, 0.0, 1.1 * float(np.max(tracks.speed_hz)))
     ax.set_title("excitation lines and housing eigenfrequencies (dotted)", fontsize="small")
     _tracks(axes[1], tracks, rotor, "rotor probes")
     if housing_channels:

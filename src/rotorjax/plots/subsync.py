@@ -1,7 +1,7 @@
 """The Sub 1/2/3 regimes over rotor speed (a :class:`rotorjax.SubsyncResult`)."""
 
 from rotorjax.analysis.regimes import REGIMES
-from rotorjax.plots._target import draw_on
+from rotorjax.plots._target import draw_on, set_span
 
 
 def plot_regimes(result, target=None):
@@ -17,9 +17,8 @@ def plot_regimes(result, target=None):
                     color=f"C{regime.row}", label=regime.label)
         ax.set_xlabel("rotor speed [Hz]")
         ax.set_ylabel("whirl frequency [Hz]")
-        if result.speed_hz.size > 1 and result.speed_hz.max() > result.speed_hz.min():
-            ax.set_xlim(result.speed_hz.min(), result.speed_hz.max())
-            ax.set_ylim(0, result.speed_hz.max())
+        set_span(ax.set_xlim, result.speed_hz.min(), result.speed_hz.max())
+        set_span(ax.set_ylim, 0, result.speed_hz.max())
         ax.legend(loc="upper left", fontsize="small")
 
     return draw_on(target, draw)

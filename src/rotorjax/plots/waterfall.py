@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib import colormaps
 from matplotlib.colors import LogNorm
 
-from rotorjax.plots._target import draw_on
+from rotorjax.plots._target import draw_on, set_span
 
 
 def _label(result, ax, unit):
@@ -50,10 +50,8 @@ def plot_top(
         )
         for order in orders:
             ax.plot(order * speed, speed, "r--", lw=0.8, label=f"{order:g}x")
-        if np.size(freq) > 1 and freq[-1] > freq[0]:  # one bin: matplotlib picks
-            ax.set_xlim(freq[0], freq[-1])
-        if speed.size > 1 and speed.max() > speed.min():
-            ax.set_ylim(speed.min(), speed.max())
+        set_span(ax.set_xlim, freq[0], freq[-1])
+        set_span(ax.set_ylim, speed.min(), speed.max())
         ax.set_xlabel("whirl frequency [Hz]")
         ax.set_ylabel("rotor speed [Hz]")
         ax.figure.colorbar(mesh, ax=ax, label=_label(result, ax, unit))
