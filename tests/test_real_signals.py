@@ -58,7 +58,8 @@ compressor_nose = 0
 [model]
 n_modes = 4
 """
-T_END = "1.6"  # 16 segments of 0.1 s: solving outlasts the random wait (0-0.5 s) after the first
+T_END = "3.2"  # 32 segments of 0.1 s (about 0.2 s each): solving outlasts the random wait
+# (0-0.5 s) after a commit, also when the file is busy and a commit is seen late
 
 
 _RUN = os.environ.get("PYTEST_XDIST_TESTRUNUID", f"pid{os.getpid()}")
